@@ -1,0 +1,163 @@
+"""The paper's checkable statements (``data/paper/claims.toml``) and our verdicts.
+
+A verdict puts the paper's statement beside our number with a status:
+
+``reproduced``
+    our result shows the statement (within the stated tolerance);
+``differs``
+    our result contradicts it (the notebook explains why);
+``not reproducible``
+    the paper does not give enough to check it.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ._paths import paper_data_path
+
+__all__ = ["Claim", "STATUSES", "load_claims", "verdict", "claims_frame"]
+
+STATUSES = ("reproduced", "differs", "not reproducible")
+
+COLUMNS = ["claim", "where", "statement", "paper", "ours", "tolerance", "status", "note"]
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checkable statement of the paper.
+
+    Attributes
+    ----------
+    id : str
+        Key in ``claims.toml``.
+    where : str
+        Section, equation or figure of the paper.
+    statement : str
+        Our paraphrase of what the paper states.
+    kind : str
+        ``"quantitative"`` or ``"qualitative"``.
+    paper_value : float or str
+        The paper's number (in ``unit``) or its statement in short.
+    unit : str
+        Unit of ``paper_value`` (empty for qualitative claims).
+    tolerance : float or None
+        Allowed difference, ``tolerance_type`` ``"relative"`` or ``"absolute"``.
+    """
+
+    id: str
+    where: str
+    statement: str
+    kind: str
+    paper_value: float | str
+    unit: str = ""
+    tolerance: float | None = None
+    tolerance_type: str = ""
+    tolerance_note: str = ""
+
+    def tolerance_text(self) -> str:
+        """The tolerance as a reader sees it (for example ``'0.5 % (relative)'``)."""
+        if self.tolerance is None:
+            return "-"
+        if self.tolerance_type == "relative":
+            return f"{100 * self.tolerance:g} % (relative)"
+        return f"{self.tolerance:g} {self.unit} (absolute)".replace("  ", " ")
+
+
+def load_claims(path: str | Path | None = None) -> dict[str, Claim]:
+    """All claims of ``data/paper/claims.toml`` by id."""
+    path = Path(path) if path is not None else paper_data_path("claims.toml")
+    with open(path, "rb") as fh:
+        raw = tomllib.load(fh)
+    out = {}
+    for key, entry in raw.items():
+        kind = entry.get("kind")
+        if kind not in ("quantitative", "qualitative"):
+            raise ValueError(f"{path}: claim {key!r} has kind {kind!r}; use quantitative or qualitative")
+        if kind == "quantitative" and entry.get("tolerance_type") not in ("relative", "absolute"):
+            raise ValueError(f"{path}: quantitative claim {key!r} needs tolerance_type relative or absolute")
+        out[key] = Claim(id=key, **entry)
+    return out
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return f"{value:.4g}"
+    return str(value)
+
+
+def verdict(
+    claim_id: str,
+    ours: Any,
+    holds: bool | None = None,
+    note: str = "",
+    status: str | None = None,
+    claims: dict[str, Claim] | None = None,
+) -> dict[str, str]:
+    """Judge one claim and return a row of the "paper vs this book" table.
+
+    Parameters
+    ----------
+    claim_id : str
+        Key in ``claims.toml``.
+    ours : float or str
+        Our value (in the claim's unit) or our finding in short.
+    holds : bool, optional
+        For a qualitative claim: whether our result shows the statement (the
+        caller computes it from the data). Ignored for quantitative claims,
+        which are judged by their tolerance.
+    note : str
+        Why it differs, or what the check measured.
+    status : str, optional
+        Force ``"not reproducible"`` when the paper gives too little to check.
+    claims : dict, optional
+        Pre-loaded claims (default: read ``claims.toml``).
+
+    Returns
+    -------
+    dict
+        Keys ``claim, where, statement, paper, ours, tolerance, status, note``.
+    """
+    claims = claims if claims is not None else load_claims()
+    if claim_id not in claims:
+        raise ValueError(f"unknown claim {claim_id!r}; known claims: {sorted(claims)}")
+    c = claims[claim_id]
+    if status is not None:
+        if status not in STATUSES:
+            raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
+    elif c.kind == "quantitative":
+        value = float(ours)
+        if not math.isfinite(value):
+            status = "differs"
+        else:
+            ref = float(c.paper_value)
+            diff = abs(value - ref)
+            allowed = c.tolerance * (abs(ref) if c.tolerance_type == "relative" else 1.0)
+            status = "reproduced" if diff <= allowed else "differs"
+    else:
+        if holds is None:
+            raise ValueError(f"claim {claim_id!r} is qualitative: pass holds=True or False")
+        status = "reproduced" if holds else "differs"
+    paper = _fmt(c.paper_value) + (f" {c.unit}" if c.unit and c.kind == "quantitative" else "")
+    ours_txt = _fmt(ours) + (f" {c.unit}" if c.unit and c.kind == "quantitative" else "")
+    return {
+        "claim": c.id,
+        "where": c.where,
+        "statement": c.statement,
+        "paper": paper,
+        "ours": ours_txt,
+        "tolerance": c.tolerance_text(),
+        "status": status,
+        "note": note or c.tolerance_note,
+    }
+
+
+def claims_frame(rows: list[dict[str, str]]) -> pd.DataFrame:
+    """Verdict rows as a DataFrame with the standard columns."""
+    return pd.DataFrame(rows, columns=COLUMNS)

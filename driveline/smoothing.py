@@ -1,0 +1,387 @@
+"""The backlash function delta(rho) of Eq. (4) and its three smoothed models.
+
+Every model is a small frozen object with
+
+``delta(rho)``
+    the mesh deflection [m] as a function of the relative displacement
+    ``rho`` [m] of the gear pair (Eq. 4 and its smoothed forms), and
+``delta_prime(rho)``
+    its exact derivative d delta / d rho [-],
+
+both vectorised over numpy arrays. The mesh force ``F_gu = k_g delta(rho)``
+lives in :mod:`driveline.system`; the solvers only ever call these two methods.
+
+================  ==========  =====================================================
+class             paper       switch
+================  ==========  =====================================================
+ExactBacklash     Eq. (4)     none (piecewise linear, kinks at +-b/2)
+ModelI            Eq. (6)     U1(x) = (tanh(sigma x) + 1) / 2
+ModelII           Eq. (7)     U2(x) = ((2/pi) arctan(sigma x) + 1) / 2
+ModelIII          Eqs. (8-9)  polynomial of order n between B1 and B2; Eq. (8)
+                              piecewise (``sigma=None``) or Eq. (9c) with tanh
+                              switches of steepness ``sigma``
+================  ==========  =====================================================
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "SmoothingModel",
+    "ExactBacklash",
+    "ModelI",
+    "ModelII",
+    "ModelIII",
+    "step_tanh",
+    "step_tanh_prime",
+    "step_arctan",
+    "step_arctan_prime",
+]
+
+
+def _finite_array(rho: ArrayLike, name: str = "rho") -> NDArray[np.float64]:
+    arr = np.asarray(rho, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be finite; got non-finite values (nan or inf)")
+    return arr
+
+
+def _check_positive(name: str, value: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a real number, got {value!r}")
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be finite, got {value!r}")
+    if not value > 0:
+        raise ValueError(f"{name} must be > 0, got {value!r}")
+
+
+def _sech2(y: NDArray[np.float64]) -> NDArray[np.float64]:
+    """sech^2(y) without overflow: 4 e^{-2|y|} / (1 + e^{-2|y|})^2."""
+    e = np.exp(-2.0 * np.abs(y))
+    return 4.0 * e / (1.0 + e) ** 2
+
+
+def step_tanh(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
+    """Smoothed unit step U1(x) = (tanh(sigma x) + 1)/2 of Eq. (6a)."""
+    return 0.5 * (np.tanh(sigma * np.asarray(x, dtype=float)) + 1.0)
+
+
+def step_tanh_prime(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
+    """dU1/dx = (sigma/2) sech^2(sigma x)."""
+    return 0.5 * sigma * _sech2(sigma * np.asarray(x, dtype=float))
+
+
+def step_arctan(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
+    """Smoothed unit step U2(x) = ((2/pi) arctan(sigma x) + 1)/2 of Eq. (7a)."""
+    return 0.5 * (2.0 / np.pi * np.arctan(sigma * np.asarray(x, dtype=float)) + 1.0)
+
+
+def step_arctan_prime(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
+    """dU2/dx = sigma / (pi (1 + (sigma x)^2))."""
+    y = sigma * np.asarray(x, dtype=float)
+    return sigma / (np.pi * (1.0 + y * y))
+
+
+class SmoothingModel(ABC):
+    """Interface of a backlash model: ``delta(rho)`` [m] and ``delta_prime(rho)`` [-]."""
+
+    b: float
+    label: str = ""
+
+    @abstractmethod
+    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """Mesh deflection delta(rho) [m] for relative displacement rho [m]."""
+
+    @abstractmethod
+    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """Exact derivative d delta / d rho [-]."""
+
+
+@dataclass(frozen=True)
+class ExactBacklash(SmoothingModel):
+    """The discontinuous-stiffness backlash of Eq. (4).
+
+    Parameters
+    ----------
+    b : float
+        Total backlash [m] (> 0); contact at rho = +-b/2.
+
+    Notes
+    -----
+    ``delta_prime`` is 0 inside the clearance and 1 in contact; at rho = +-b/2
+    exactly, where the derivative does not exist, it returns 1.
+    """
+
+    b: float
+    label = "exact (Eq. 4)"
+
+    def __post_init__(self) -> None:
+        _check_positive("b", self.b)
+
+    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
+        r = _finite_array(rho)
+        h = 0.5 * self.b
+        return np.where(r >= h, r - h, np.where(r <= -h, r + h, 0.0))
+
+    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
+        r = _finite_array(rho)
+        return np.where(np.abs(r) >= 0.5 * self.b, 1.0, 0.0)
+
+
+class _SwitchedBacklash(SmoothingModel):
+    """Eq. (5) with the unit step replaced by a smooth step U (Models I and II).
+
+    delta = theta_r2 + theta_r1 U(theta_r1) - theta_r2 U(theta_r2), with
+    theta_r1 = rho - b/2 and theta_r2 = rho + b/2 (Eqs. 6c, 7c).
+    """
+
+    b: float
+    sigma: float
+
+    def __post_init__(self) -> None:
+        _check_positive("b", self.b)
+        _check_positive("sigma", self.sigma)
+
+    @abstractmethod
+    def step(self, x: ArrayLike) -> NDArray[np.float64]:
+        """The smoothed unit step U(x)."""
+
+    @abstractmethod
+    def step_prime(self, x: ArrayLike) -> NDArray[np.float64]:
+        """dU/dx."""
+
+    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
+        r = _finite_array(rho)
+        t1 = r - 0.5 * self.b
+        t2 = r + 0.5 * self.b
+        return t2 + t1 * self.step(t1) - t2 * self.step(t2)
+
+    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
+        r = _finite_array(rho)
+        t1 = r - 0.5 * self.b
+        t2 = r + 0.5 * self.b
+        return (
+            1.0
+            + self.step(t1) + t1 * self.step_prime(t1)
+            - self.step(t2) - t2 * self.step_prime(t2)
+        )
+
+
+@dataclass(frozen=True)
+class ModelI(_SwitchedBacklash):
+    """Model I of Eq. (6): tanh switches.
+
+    Parameters
+    ----------
+    b : float
+        Total backlash [m] (> 0).
+    sigma : float
+        Steepness sigma_g of the switch [1/m] (> 0); the paper uses 1e10.
+    """
+
+    b: float
+    sigma: float
+    label = "Model I (tanh)"
+
+    def step(self, x: ArrayLike) -> NDArray[np.float64]:
+        return step_tanh(x, self.sigma)
+
+    def step_prime(self, x: ArrayLike) -> NDArray[np.float64]:
+        return step_tanh_prime(x, self.sigma)
+
+
+@dataclass(frozen=True)
+class ModelII(_SwitchedBacklash):
+    """Model II of Eq. (7): arctan switches.
+
+    Parameters
+    ----------
+    b : float
+        Total backlash [m] (> 0).
+    sigma : float
+        Steepness sigma_g of the switch [1/m] (> 0); the paper uses 1e10.
+    """
+
+    b: float
+    sigma: float
+    label = "Model II (arctan)"
+
+    def step(self, x: ArrayLike) -> NDArray[np.float64]:
+        return step_arctan(x, self.sigma)
+
+    def step_prime(self, x: ArrayLike) -> NDArray[np.float64]:
+        return step_arctan_prime(x, self.sigma)
+
+
+@dataclass(frozen=True)
+class ModelIII(SmoothingModel):
+    """Model III of Eqs. (8-9): a polynomial of order n joins the gap to contact.
+
+    Between B1 and B2 (and mirrored between -B2 and -B1) the deflection is
+    ``alpha (rho - B1)^n``, tangent to ``rho - b/2`` at B2, with
+    ``B2 = b/2 + eps2``, ``B1 = B2 - n eps2``, ``eps1 = b/2 - B1 = (n-1) eps2``,
+    ``alpha = eps2 / (n eps2)^n``.
+
+    Parameters
+    ----------
+    b : float
+        Total backlash [m] (> 0).
+    eps2 : float
+        Smoothing distance beyond b/2 [m] (> 0, and (n-1) eps2 < b/2 so that B1 > 0).
+    n : int
+        Polynomial order, even and >= 2 (an odd order makes delta < 0 for rho
+        just above B1).
+    sigma : float or None
+        ``None`` (default): the piecewise form of Eq. (8). A positive value
+        [1/m]: the form of Eq. (9c), the pieces joined by tanh switches
+        U3(x) = (tanh(sigma x) + 1)/2 of that steepness (the paper: 1e10).
+
+    Notes
+    -----
+    The polynomial is evaluated as ``eps2 * ((rho - B1) / (n eps2))^n``, which
+    equals ``alpha (rho - B1)^n`` but never forms ``alpha`` (about 1e126 for the
+    paper's n = 20, eps2 = 1e-8 m).
+    """
+
+    b: float
+    eps2: float
+    n: int
+    sigma: float | None = None
+    label = "Model III (polynomial)"
+
+    def __post_init__(self) -> None:
+        _check_positive("b", self.b)
+        _check_positive("eps2", self.eps2)
+        if isinstance(self.n, bool) or int(self.n) != self.n:
+            raise ValueError(f"n must be an even integer >= 2, got {self.n!r}")
+        if self.n < 2 or int(self.n) % 2:
+            raise ValueError(
+                f"n must be an even integer >= 2, got {self.n!r} "
+                "(an odd n makes delta negative between B1 and B2)"
+            )
+        object.__setattr__(self, "n", int(self.n))
+        if (self.n - 1) * self.eps2 >= 0.5 * self.b:
+            raise ValueError(
+                f"eps2 = {self.eps2!r} m with n = {self.n} gives B1 = b/2 - (n-1) eps2 = "
+                f"{0.5 * self.b - (self.n - 1) * self.eps2:.3g} m <= 0; "
+                f"pass eps2 < b/(2(n-1)) = {self.b / (2 * (self.n - 1)):.3g} m or a smaller n"
+            )
+        if self.sigma is not None:
+            _check_positive("sigma", self.sigma)
+
+    # -- derived quantities (Eqs. 8b-8e) -----------------------------------
+    @property
+    def B2(self) -> float:
+        """End of the polynomial, ``b/2 + eps2`` [m]."""
+        return 0.5 * self.b + self.eps2
+
+    @property
+    def B1(self) -> float:
+        """Start of the polynomial, ``B2 - n eps2`` [m]."""
+        return self.B2 - self.n * self.eps2
+
+    @property
+    def eps1(self) -> float:
+        """Smoothing distance before b/2, ``b/2 - B1 = (n-1) eps2`` [m]."""
+        return 0.5 * self.b - self.B1
+
+    @property
+    def alpha(self) -> float:
+        """Polynomial coefficient ``eps2 / (B2 - B1)^n`` [m^(1-n)] (may overflow to inf)."""
+        with np.errstate(over="ignore"):
+            return float(np.exp(math.log(self.eps2) - self.n * math.log(self.n * self.eps2)))
+
+    # -- the polynomial pieces ----------------------------------------------
+    def _poly(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """alpha x^n, evaluated as eps2 (x / (n eps2))^n."""
+        return self.eps2 * (x / (self.n * self.eps2)) ** self.n
+
+    def _poly_prime(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
+        """n alpha x^(n-1) = (x / (n eps2))^(n-1)."""
+        return (x / (self.n * self.eps2)) ** (self.n - 1)
+
+    # -- Eq. (8): piecewise ---------------------------------------------------
+    def delta_piecewise(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """delta(rho) [m] from the piecewise definition, Eq. (8a)."""
+        r = _finite_array(rho)
+        a = np.abs(r)
+        inner = np.clip(a - self.B1, 0.0, self.n * self.eps2)
+        g = np.where(a >= self.B2, a - 0.5 * self.b, self._poly(inner))
+        return np.sign(r) * g
+
+    def delta_prime_piecewise(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """d delta / d rho [-] from Eq. (8a)."""
+        r = _finite_array(rho)
+        a = np.abs(r)
+        inner = np.clip(a - self.B1, 0.0, self.n * self.eps2)
+        return np.where(a >= self.B2, 1.0, self._poly_prime(inner))
+
+    # -- Eq. (9c): tanh switches ----------------------------------------------
+    def delta_switched(self, rho: ArrayLike, sigma: float | None = None) -> NDArray[np.float64]:
+        """delta(rho) [m] from Eq. (9c), the pieces joined by tanh switches.
+
+        Parameters
+        ----------
+        rho : array_like
+            Relative displacement [m].
+        sigma : float, optional
+            Switch steepness [1/m]; default ``self.sigma``, else 1e10.
+        """
+        s = self._sigma_for_switches(sigma)
+        r = _finite_array(rho)
+        tr1, tr2 = r - 0.5 * self.b, r + 0.5 * self.b
+        tp1, tp2 = r - self.B1, r - self.B2
+        tn1, tn2 = r + self.B1, r + self.B2
+        Up1, Up2 = step_tanh(tp1, s), step_tanh(tp2, s)
+        Un1, Un2 = step_tanh(tn1, s), step_tanh(tn2, s)
+        wn = Un2 - Un1  # weight of the left polynomial, nonzero near [-B2, -B1)
+        wp = Up1 - Up2  # weight of the right polynomial, nonzero near [B1, B2)
+        left = np.where(wn != 0.0, self._poly(np.where(wn != 0.0, tn1, 0.0)) * wn, 0.0)
+        right = np.where(wp != 0.0, self._poly(np.where(wp != 0.0, tp1, 0.0)) * wp, 0.0)
+        return tr2 + (tr1 * Up2 - tr2 * Un2) - left + right
+
+    def delta_prime_switched(
+        self, rho: ArrayLike, sigma: float | None = None
+    ) -> NDArray[np.float64]:
+        """Exact derivative of :meth:`delta_switched` [-]."""
+        s = self._sigma_for_switches(sigma)
+        r = _finite_array(rho)
+        tr1, tr2 = r - 0.5 * self.b, r + 0.5 * self.b
+        tp1, tp2 = r - self.B1, r - self.B2
+        tn1, tn2 = r + self.B1, r + self.B2
+        Up1, Up2 = step_tanh(tp1, s), step_tanh(tp2, s)
+        Un1, Un2 = step_tanh(tn1, s), step_tanh(tn2, s)
+        dUp1, dUp2 = step_tanh_prime(tp1, s), step_tanh_prime(tp2, s)
+        dUn1, dUn2 = step_tanh_prime(tn1, s), step_tanh_prime(tn2, s)
+        wn, dwn = Un2 - Un1, dUn2 - dUn1
+        wp, dwp = Up1 - Up2, dUp1 - dUp2
+        act_n = (wn != 0.0) | (dwn != 0.0)
+        act_p = (wp != 0.0) | (dwp != 0.0)
+        xn = np.where(act_n, tn1, 0.0)
+        xp = np.where(act_p, tp1, 0.0)
+        left = np.where(act_n, self._poly_prime(xn) * wn + self._poly(xn) * dwn, 0.0)
+        right = np.where(act_p, self._poly_prime(xp) * wp + self._poly(xp) * dwp, 0.0)
+        return 1.0 + (Up2 + tr1 * dUp2) - (Un2 + tr2 * dUn2) - left + right
+
+    def _sigma_for_switches(self, sigma: float | None) -> float:
+        if sigma is None:
+            sigma = self.sigma if self.sigma is not None else 1e10
+        _check_positive("sigma", sigma)
+        return float(sigma)
+
+    # -- the interface ----------------------------------------------------------
+    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
+        if self.sigma is None:
+            return self.delta_piecewise(rho)
+        return self.delta_switched(rho)
+
+    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
+        if self.sigma is None:
+            return self.delta_prime_piecewise(rho)
+        return self.delta_prime_switched(rho)

@@ -1,0 +1,208 @@
+"""Tests of driveline.system: the reduction, natural frequencies, the protocol."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import driveline as dl
+
+
+@pytest.fixture(scope="module")
+def p():
+    return dl.DrivelineParams.paper()
+
+
+@pytest.fixture(scope="module")
+def sys3(p):
+    return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+
+
+def test_systems_implement_the_protocol(sys3):
+    lin = dl.LinearSystem(np.eye(2), 0.1 * np.eye(2), np.diag([1.0, 4.0]),
+                          dl.Excitation(mean=np.zeros(2), harmonics={1: np.array([1.0, 0.0])}))
+    osc = dl.ClearanceOscillator(m=1.0, c=0.1, k=1.0, backlash=dl.ExactBacklash(b=1.0))
+    for s in (sys3, lin, osc):
+        assert isinstance(s, dl.MechanicalSystem)
+        x = np.zeros((s.ndof, 7))
+        assert s.nonlinear_force(x).shape == (s.ndof, 7)
+        assert s.nonlinear_jacobian(x).shape == (s.ndof, s.ndof, 7)
+
+
+def test_engaged_mode_is_omega_N(sys3, p):
+    f = sys3.natural_frequencies(engaged=True)
+    assert f.shape == (3,)
+    # the paper's 47.6 Hz, from the engaged model, to 0.1 %
+    assert f[1] == pytest.approx(p.f_N, rel=1e-3)
+    # the contact mode of the unloaded gear: sqrt(k_g / m_eq)-like, about 4.2 kHz
+    assert 4.0e3 < f[2] < 4.4e3
+    free = sys3.natural_frequencies(engaged=False)
+    assert free[0] == pytest.approx(0.0, abs=1e-6)  # the floating gear
+    assert 40 < free[2] < 60
+
+
+def test_reduced_frequencies_equal_the_full_model(sys3, p):
+    import scipy.linalg as sla
+
+    M4, C4, K4 = sys3.full_matrices()
+    r = np.array([0.0, p.R_iu, p.R_ou, 0.0])
+    w2 = sla.eigh(K4 + p.k_g * np.outer(r, r), M4, eigvals_only=True)
+    f4 = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
+    assert f4[0] == pytest.approx(0.0, abs=1e-3)  # rigid-body mode, removed by the reduction
+    np.testing.assert_allclose(sys3.natural_frequencies(True), f4[1:], rtol=1e-9)
+
+
+def test_damping_readings(sys3, p):
+    z = sys3.modal_damping_ratios(engaged=True)
+    # stiffness-proportional c_f, c_ve: 5 % on the 47.6 Hz engaged mode
+    assert z[1] == pytest.approx(0.05, rel=2e-3)
+    # a literal 5 % on both low elastic modes needs a negative c_f
+    for engaged in (True, False):
+        lit = sys3.modal_damping_for(0.05, engaged=engaged)
+        assert lit["c_f"] < 0
+        q = p.replace(c_f=lit["c_f"] if lit["c_f"] >= 0 else 0.0, c_ve=lit["c_ve"])
+        assert q.cf == 0.0  # the closest physical choice cannot reach 5 % on both
+
+
+def test_literal_damping_solution_is_exact(sys3, p):
+    # plugging the (unphysical) solution back in gives 5 % on both modes
+    lit = sys3.modal_damping_for(0.05, engaged=False)
+    C = sys3.C.copy()
+    C[0, 0], C[2, 2] = lit["c_f"], lit["c_ve"]
+    import scipy.linalg as sla
+
+    w2, V = sla.eigh(sys3.linear_stiffness(False), sys3.M)
+    for i in (1, 2):
+        v = V[:, i]
+        assert v @ C @ v / (2 * np.sqrt(w2[i]) * (v @ sys3.M @ v)) == pytest.approx(0.05, rel=1e-9)
+
+
+def test_reduced_frequency_response_equals_full_model(sys3, p):
+    """Linear check: the engaged 4-DOF response, mapped to relative coordinates."""
+    M4, C4, K4 = sys3.full_matrices()
+    r = np.array([0.0, p.R_iu, p.R_ou, 0.0])
+    K4e = K4 + p.k_g * np.outer(r, r)
+    Kr = sys3.linear_stiffness(engaged=True)
+    F4 = np.array([p.T_p1 * np.exp(1j * p.phi_p1), 0, 0, 0])
+    F3 = sys3.excitation.harmonics[1]
+    for fbar in (0.3, 0.9, 1.0, 1.7, 50.0):
+        w = fbar * p.omega_N
+        th = np.linalg.solve(K4e - w**2 * M4 + 1j * w * C4, F4)
+        x4 = sys3.to_relative(th)
+        x3 = np.linalg.solve(Kr - w**2 * sys3.M + 1j * w * sys3.C, F3)
+        np.testing.assert_allclose(x3, x4, rtol=1e-9, atol=1e-14 * np.abs(x4).max())
+
+
+def test_reduced_time_response_equals_full_model(p):
+    """Nonlinear check: integrate Eq. (1) in absolute coordinates and the reduced model.
+
+    A softer mesh keeps the integration short; the reduction is exact for any
+    parameters, including the mean torque, the drag torques and the Eq. (3)
+    imbalance (which accelerates the rigid body).
+    """
+    q = p.replace(k_g=1e6, eps2=1e-7)
+    s = dl.Driveline(q, dl.ModelIII(b=q.b, eps2=q.eps2, n=q.n))
+    M4, C4, K4 = s.full_matrices()
+    w = 0.9 * q.omega_N
+    M4inv = np.linalg.inv(M4)
+    Minv = np.linalg.inv(s.M)
+
+    def full(t, y):
+        th, om = y[:4], y[4:]
+        rhs = s.full_excitation(t, w) - C4 @ om - K4 @ th - s.full_nonlinear_force(th)
+        return np.concatenate([om, M4inv @ rhs])
+
+    def reduced(t, y):
+        x, v = y[:3], y[3:]
+        rhs = s.excitation(t, w) - s.C @ v - s.K @ x - s.nonlinear_force(x)
+        return np.concatenate([v, Minv @ rhs])
+
+    t = np.linspace(0, 0.15, 301)
+    kw = dict(method="DOP853", rtol=1e-11, atol=1e-14, t_eval=t)
+    a = solve_ivp(full, (0, t[-1]), np.zeros(8), **kw)
+    b = solve_ivp(reduced, (0, t[-1]), np.zeros(6), **kw)
+    assert a.success and b.success
+    rel_a = s.to_relative(a.y[:4])
+    for i in range(3):
+        scale = np.abs(rel_a[i]).max()
+        assert scale > 0
+        np.testing.assert_allclose(b.y[i], rel_a[i], rtol=0, atol=1e-6 * scale)
+    # the gear really rattled through its backlash in this run
+    assert rel_a[1].min() < q.b / 2 < rel_a[1].max()
+
+
+def test_mesh_force_and_jacobian(sys3, p):
+    rho = np.linspace(-2 * p.b, 2 * p.b, 101)
+    np.testing.assert_allclose(sys3.mesh_force(rho), p.k_g * sys3.backlash.delta(rho))
+    x = np.zeros((3, rho.size))
+    x[1] = rho
+    x[0], x[2] = 0.01, -0.02
+    J = sys3.nonlinear_jacobian(x)
+    h = 1e-4 * p.eps2
+    for j in range(3):
+        dx = np.zeros_like(x)
+        dx[j] = h
+        fd = (sys3.nonlinear_force(x + dx) - sys3.nonlinear_force(x - dx)) / (2 * h)
+        np.testing.assert_allclose(J[:, j], fd, rtol=1e-6, atol=1e-6 * p.k_g)
+
+
+def test_mean_load_is_the_unloaded_gear_drag(sys3, p):
+    # the mean generalised force on rho_u is essentially T_Du / R_ou (N);
+    # the small rest is the inertial load of the Eq. (3) imbalance
+    assert sys3.excitation.mean[1] == pytest.approx(p.T_Du / p.R_ou, rel=1e-3)
+
+
+def test_driveline_rejects_bad_input(p):
+    with pytest.raises(ValueError, match="backlash.b"):
+        dl.Driveline(p, dl.ModelIII(b=2 * p.b, eps2=p.eps2, n=p.n))
+    with pytest.raises(ValueError, match="DrivelineParams"):
+        dl.Driveline({"b": 1e-4}, dl.ExactBacklash(b=1e-4))
+    with pytest.raises(ValueError, match="delta"):
+        dl.Driveline(p, object())
+    s = dl.Driveline(p, dl.ExactBacklash(b=p.b))
+    with pytest.raises(ValueError, match="shape"):
+        s.nonlinear_force(np.zeros(4))
+
+
+def test_linear_system_harmonic_response_solves_the_ode():
+    M = np.array([[2.0, 0.1], [0.1, 1.0]])
+    C = np.array([[0.2, -0.1], [-0.1, 0.1]])
+    K = np.array([[3.0, -1.0], [-1.0, 2.0]])
+    ex = dl.Excitation(mean=np.array([1.0, 0.5]),
+                       harmonics={1: np.array([1.0 + 0.5j, 0.0]), 3: np.array([0.0, 0.2j])})
+    lin = dl.LinearSystem(M, C, K, ex)
+    w = 1.3
+    X = lin.harmonic_response(w)
+    t = np.linspace(0, 2 * np.pi / w, 17)
+    x = np.real(X[0])[:, None] + sum(np.real(np.outer(X[k], np.exp(1j * k * w * t))) for k in (1, 3))
+    v = sum(np.real(np.outer(1j * k * w * X[k], np.exp(1j * k * w * t))) for k in (1, 3))
+    a = sum(np.real(np.outer(-(k * w) ** 2 * X[k], np.exp(1j * k * w * t))) for k in (1, 3))
+    np.testing.assert_allclose(M @ a + C @ v + K @ x, ex(t, w), atol=1e-12)
+
+
+def test_clearance_oscillator():
+    osc = dl.ClearanceOscillator(m=2.0, c=0.1, k=8.0, backlash=dl.ExactBacklash(b=0.2), F0=0.1)
+    assert osc.omega_ref == pytest.approx(2.0)
+    x = np.array([[-0.5, 0.0, 0.5]])
+    np.testing.assert_allclose(osc.nonlinear_force(x), [[-3.2, 0.0, 3.2]])
+    np.testing.assert_allclose(osc.nonlinear_jacobian(x)[0, 0], [8.0, 0.0, 8.0])
+    for kw, match in ((dict(m=0.0), "m must"), (dict(k=-1.0), "k must"), (dict(c=-1.0), "c must"),
+                      (dict(F1=np.nan), "F1 must")):
+        args = dict(m=1.0, c=0.0, k=1.0, backlash=dl.ExactBacklash(b=1.0)) | kw
+        with pytest.raises(ValueError, match=match):
+            dl.ClearanceOscillator(**args)
+
+
+def test_excitation_and_linear_system_validation():
+    with pytest.raises(ValueError, match="harmonic indices"):
+        dl.Excitation(mean=np.zeros(2), harmonics={0: np.zeros(2)})
+    with pytest.raises(ValueError, match="shape"):
+        dl.Excitation(mean=np.zeros(2), harmonics={1: np.zeros(3)})
+    with pytest.raises(ValueError, match="finite"):
+        dl.Excitation(mean=np.array([np.nan]))
+    ex = dl.Excitation(mean=np.zeros(2))
+    with pytest.raises(ValueError, match="positive definite"):
+        dl.LinearSystem(-np.eye(2), np.eye(2), np.eye(2), ex)
+    with pytest.raises(ValueError, match="shape"):
+        dl.LinearSystem(np.eye(2), np.eye(3), np.eye(2), ex)
+    with pytest.raises(ValueError, match="omega_ref"):
+        dl.LinearSystem(np.eye(2), np.eye(2), np.eye(2), ex, omega_ref=0.0)
