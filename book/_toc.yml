@@ -1,0 +1,16 @@
+format: jb-book
+root: intro
+parts:
+  - caption: The model
+    chapters:
+      - file: model
+      - file: fig02_mesh_force
+  - caption: The smoothing functions (Sect. 2-3 of the paper)
+    chapters:
+      - file: fig03_unit_steps
+      - file: fig04_model3_order
+      - file: fig05_model3_eps2
+      - file: fig06_model_comparison
+  - caption: About this companion
+    chapters:
+      - file: design

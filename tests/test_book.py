@@ -1,0 +1,119 @@
+"""The book: every notebook executes, the site builds, the results regenerate.
+
+The build runs with ``DRIVELINE_RESULTS_DIR`` pointing to a temporary folder,
+so the notebooks' results can be compared with the committed
+``data/results/`` without overwriting them.
+"""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+import yaml
+
+from driveline import REPO_ROOT
+from driveline.regression import compare_dirs, compare_frames
+
+BOOK = REPO_ROOT / "book"
+JB = [str(Path(sys.executable).with_name("jupyter-book"))]
+
+
+def _toc_files() -> list[str]:
+    toc = yaml.safe_load((BOOK / "_toc.yml").read_text())
+    files = [toc["root"]]
+    for part in toc["parts"]:
+        files += [ch["file"] for ch in part["chapters"]]
+    return files
+
+
+def _build(src: Path, out: Path, results: Path) -> subprocess.CompletedProcess:
+    env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results))
+    return subprocess.run(
+        [*JB, "build", str(src), "--path-output", str(out), "--warningiserror", "--nitpick",
+         "--keep-going"],
+        capture_output=True, text=True, env=env, timeout=1800,
+    )
+
+
+@pytest.fixture(scope="module")
+def built(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("book")
+    res = _build(BOOK, tmp / "out", tmp / "results")
+    assert res.returncode == 0, f"book build failed:\n{res.stdout[-5000:]}\n{res.stderr[-5000:]}"
+    return tmp
+
+
+def test_every_notebook_is_in_the_toc_and_stored_without_outputs():
+    import json
+
+    listed = set(_toc_files())
+    for nb in BOOK.glob("*.ipynb"):
+        assert nb.stem in listed, f"{nb.name} is not in _toc.yml, so the build would skip it"
+        cells = json.loads(nb.read_text())["cells"]
+        for c in cells:
+            if c["cell_type"] == "code":
+                assert not c.get("outputs") and not c.get("execution_count"), f"{nb.name} has outputs"
+
+
+def test_every_chapter_is_built_without_errors(built):
+    html = built / "out" / "_build" / "html"
+    for name in _toc_files():
+        page = html / f"{name}.html"
+        assert page.exists(), f"{page.name} missing"
+        text = page.read_text()
+        # myst-nb renders an error output as "output traceback", warnings as "output stderr"
+        for marker in ("output traceback", "output stderr", "output error"):
+            assert marker not in text, f"{page.name} shows an {marker!r} cell"
+
+
+def test_figure_chapters_show_a_figure_and_a_claims_table(built):
+    html = built / "out" / "_build" / "html"
+    for name in _toc_files():
+        if not name.startswith("fig"):
+            continue
+        text = (html / f"{name}.html").read_text()
+        assert "<img" in text, f"{name}: no figure"
+        if name != "fig02_mesh_force":
+            assert "reproduced" in text or "differs" in text, f"{name}: no claims table"
+
+
+def test_results_regenerate_to_the_committed_reference(built):
+    diffs = compare_dirs(built / "results", REPO_ROOT / "data" / "results")
+    assert not diffs, "\n".join(f"{k}: {v}" for k, v in diffs.items())
+
+
+def test_regression_check_detects_a_perturbed_and_a_missing_file(tmp_path):
+    ref = REPO_ROOT / "data" / "results"
+    new = tmp_path / "new"
+    shutil.copytree(ref, new)
+    assert compare_dirs(new, ref) == {}
+    df = pd.read_csv(new / "fig04_eps1.csv")
+    df.loc[3, "eps1_m"] *= 1 + 1e-6
+    df.to_csv(new / "fig04_eps1.csv", index=False)
+    (new / "fig03_curves.csv").unlink()
+    diffs = compare_dirs(new, ref)
+    assert set(diffs) == {"fig04_eps1.csv", "fig03_curves.csv"}
+    assert "eps1_m" in diffs["fig04_eps1.csv"][0]
+    assert compare_frames(df[["n"]], df) != []
+
+
+def test_a_failing_cell_fails_the_build(tmp_path):
+    """The strict configuration really turns a notebook error into a failed build."""
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(BOOK / "_config.yml", src / "_config.yml")
+    (src / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: broken\n")
+    (src / "intro.md").write_text("# Intro\n")
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_markdown_cell("# Broken"), nbformat.v4.new_code_cell("1 / 0")]
+    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
+    nbformat.write(nb, src / "broken.ipynb")
+    res = _build(src, tmp_path / "out", tmp_path / "results")
+    assert res.returncode != 0
+    assert "ZeroDivisionError" in res.stdout + res.stderr
