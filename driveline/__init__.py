@@ -9,7 +9,15 @@ from ._paths import REPO_ROOT, results_path
 from .params import DrivelineParams, load_paper_table
 from .smoothing import ExactBacklash, ModelI, ModelII, ModelIII, SmoothingModel
 from . import claims, studies
-from .system import ClearanceOscillator, Driveline, Excitation, LinearSystem, MechanicalSystem
+from . import continuation, hbm, spectra
+from .system import (
+    ClearanceOscillator,
+    Driveline,
+    DuffingOscillator,
+    Excitation,
+    LinearSystem,
+    MechanicalSystem,
+)
 
 __version__ = "0.1.0"
 
@@ -27,5 +35,6 @@ __all__ = [
     "MechanicalSystem",
     "Driveline",
     "ClearanceOscillator",
+    "DuffingOscillator",
     "LinearSystem",
 ]

@@ -101,6 +101,12 @@ class MechanicalSystem(Protocol):
     omega_ref : float
         Reference circular frequency [rad/s]; ``omega = omega_bar * omega_ref``.
     dof_names : tuple of str
+
+    Optional attributes a solver uses when present: ``nonlinear_dofs`` (the
+    DOFs on which f_nl acts and depends; default all), ``x_scale`` (a
+    characteristic size per DOF, for scaling the unknowns; default 1) and
+    ``x_ref`` (a static reference state at which the linearised guess is
+    taken; default 0).
     """
 
     ndof: int
@@ -166,6 +172,7 @@ class Driveline:
 
     ndof = 3
     dof_names = ("delta1", "delta2", "delta3")
+    nonlinear_dofs = (1,)
     dof_units = ("rad", "m", "rad")
 
     def __init__(self, params: DrivelineParams, backlash: SmoothingModel) -> None:
@@ -210,6 +217,27 @@ class Driveline:
         self.excitation = Excitation(
             mean=self._reduce_force(T.T @ (engine_mean - drag)),
             harmonics={1: self._reduce_force(T.T @ engine_1)} if p.T_p1 > 0 else {},
+        )
+
+    @property
+    def x_ref(self) -> NDArray[np.float64]:
+        """Static state with the gear pressed on its driving flank [rad, m, rad].
+
+        The solution of the mean load with the mesh linearised as
+        k_g (rho - b/2); the HBM starts its linearised guess from it.
+        """
+        K = self.linear_stiffness(engaged=True)
+        rhs = self.excitation.mean.copy()
+        rhs[1] += self.params.k_g * 0.5 * self.params.b
+        return np.linalg.solve(K, rhs)
+
+    @property
+    def x_scale(self) -> NDArray[np.float64]:
+        """Characteristic size of each coordinate [rad, m, rad], used to scale the unknowns."""
+        p = self.params
+        return np.array(
+            [max(abs(self.excitation.mean[0]) / p.k_f, 1e-3), 0.5 * p.b,
+             max(abs(self.excitation.mean[2]) / p.k_ve, 1e-3)]
         )
 
     def _reduce_force(self, Q: NDArray) -> NDArray:
@@ -369,6 +397,7 @@ class ClearanceOscillator:
 
     ndof = 1
     dof_names = ("x",)
+    nonlinear_dofs = (0,)
 
     def __init__(
         self,
@@ -444,6 +473,7 @@ class LinearSystem:
         self.M, self.C, self.K = M, C, K
         self.ndof = n
         self.dof_names = tuple(f"x{i + 1}" for i in range(n))
+        self.nonlinear_dofs: tuple[int, ...] = ()
         self.excitation = excitation
         self.omega_ref = float(omega_ref)
 
@@ -465,3 +495,55 @@ class LinearSystem:
             w = k * omega
             out[k] = np.linalg.solve(self.K - w**2 * self.M + 1j * w * self.C, F)
         return out
+
+
+class DuffingOscillator:
+    """``m x'' + c x' + k x + gamma x^3 = F cos(omega t)``: the cubic test system.
+
+    Its one-harmonic balance has the classical amplitude-frequency relation
+    ``A^2 [(k - m w^2 + 3/4 gamma A^2)^2 + (c w)^2] = F^2`` (see
+    :meth:`one_harmonic_residual`), with folds for a hardening spring.
+
+    Parameters
+    ----------
+    m, k : float
+        Mass and linear stiffness (> 0).
+    c : float
+        Damping (>= 0).
+    gamma : float
+        Cubic stiffness (finite).
+    F : float
+        Forcing amplitude (finite).
+    """
+
+    ndof = 1
+    dof_names = ("x",)
+    nonlinear_dofs = (0,)
+
+    def __init__(self, m: float = 1.0, c: float = 0.05, k: float = 1.0, gamma: float = 1.0,
+                 F: float = 0.3) -> None:
+        for name, v in (("m", m), ("k", k)):
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be > 0 and finite, got {v!r}")
+        if not (np.isfinite(c) and c >= 0):
+            raise ValueError(f"c must be >= 0 and finite, got {c!r}")
+        for name, v in (("gamma", gamma), ("F", F)):
+            if not np.isfinite(v):
+                raise ValueError(f"{name} must be finite, got {v!r}")
+        self.m, self.c, self.k, self.gamma, self.F = float(m), float(c), float(k), float(gamma), float(F)
+        self.M, self.C, self.K = np.array([[m]]), np.array([[c]]), np.array([[k]])
+        self.excitation = Excitation(mean=np.zeros(1), harmonics={1: np.array([F + 0j])})
+        self.omega_ref = float(np.sqrt(k / m))
+
+    def nonlinear_force(self, x: ArrayLike) -> NDArray[np.float64]:
+        x = _check_x(x, 1)
+        return self.gamma * x**3
+
+    def nonlinear_jacobian(self, x: ArrayLike) -> NDArray[np.float64]:
+        x = _check_x(x, 1)
+        return (3.0 * self.gamma * x[0] ** 2)[None, None]
+
+    def one_harmonic_residual(self, amplitude: ArrayLike, omega: ArrayLike) -> NDArray[np.float64]:
+        """``A^2 [(k - m w^2 + 3/4 gamma A^2)^2 + (c w)^2] / F^2 - 1``: zero on the one-harmonic curve."""
+        A, w = np.asarray(amplitude, dtype=float), np.asarray(omega, dtype=float)
+        return A**2 * ((self.k - self.m * w**2 + 0.75 * self.gamma * A**2) ** 2 + (self.c * w) ** 2) / self.F**2 - 1.0

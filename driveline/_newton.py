@@ -1,0 +1,87 @@
+"""Damped Newton iteration shared by the HBM solve and the continuation corrector."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+Fun = Callable[[NDArray[np.float64]], tuple[NDArray[np.float64], NDArray[np.float64]]]
+
+# status codes, as in scipy: 0 converged, >0 failures
+CONVERGED = 0
+MAX_ITER = 1
+LINE_SEARCH = 2
+SINGULAR = 3
+NON_FINITE = 4
+
+MESSAGES = {
+    CONVERGED: "converged: relative residual below tolerance",
+    MAX_ITER: "maximum number of Newton iterations reached",
+    LINE_SEARCH: "line search could not reduce the residual",
+    SINGULAR: "Jacobian is singular",
+    NON_FINITE: "residual or Jacobian is not finite",
+}
+
+
+@dataclass
+class NewtonResult:
+    x: NDArray[np.float64]
+    success: bool
+    status: int
+    message: str
+    iterations: int
+    nfev: int
+    njev: int
+    residual: float
+    jacobian: NDArray[np.float64] | None = None
+
+
+def newton(
+    fun: Fun,
+    x0: NDArray[np.float64],
+    tol: float = 1e-10,
+    max_iter: int = 30,
+    max_halvings: int = 30,
+) -> NewtonResult:
+    """Solve ``r(x) = 0`` by Newton's method with a backtracking line search.
+
+    ``fun(x)`` returns the residual and its Jacobian. Convergence: ``||r|| <=
+    tol`` (the caller scales r so that this is a relative criterion). The
+    line search halves the step until ``||r||`` decreases (Armijo, c = 1e-4).
+    """
+    x = np.array(x0, dtype=float)
+    r, J = fun(x)
+    nfev = njev = 1
+    norm = float(np.linalg.norm(r))
+    for it in range(max_iter + 1):
+        if not np.isfinite(norm) or not np.all(np.isfinite(J)):
+            return NewtonResult(x, False, NON_FINITE, MESSAGES[NON_FINITE], it, nfev, njev, norm, J)
+        if norm <= tol:
+            return NewtonResult(x, True, CONVERGED, MESSAGES[CONVERGED], it, nfev, njev, norm, J)
+        if it == max_iter:
+            break
+        try:
+            lu = sla.lu_factor(J, check_finite=False)
+            if np.any(np.abs(np.diag(lu[0])) == 0.0):
+                raise np.linalg.LinAlgError
+            dx = -sla.lu_solve(lu, r, check_finite=False)
+        except (np.linalg.LinAlgError, ValueError):
+            return NewtonResult(x, False, SINGULAR, MESSAGES[SINGULAR], it, nfev, njev, norm, J)
+        step = 1.0
+        for _ in range(max_halvings):
+            xt = x + step * dx
+            rt, Jt = fun(xt)
+            nfev += 1
+            njev += 1
+            nt = float(np.linalg.norm(rt))
+            if np.isfinite(nt) and nt <= (1.0 - 1e-4 * step) * norm:
+                break
+            step *= 0.5
+        else:
+            return NewtonResult(x, False, LINE_SEARCH, MESSAGES[LINE_SEARCH], it + 1, nfev, njev, norm, J)
+        x, r, J, norm = xt, rt, Jt, nt
+    return NewtonResult(x, False, MAX_ITER, MESSAGES[MAX_ITER], max_iter, nfev, njev, norm, J)

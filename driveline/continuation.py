@@ -1,0 +1,224 @@
+"""Continuation of ``r(u, lam) = 0`` in a scalar parameter.
+
+:func:`pseudo_arclength` is a predictor-corrector method (Keller): tangent
+predictor, Newton corrector on the residual augmented by the pseudo-arclength
+condition, step size from the corrector's iteration count, a check on the
+angle between successive tangents (against branch jumping), fold detection by
+a sign change of the tangent's parameter component, and exact landing on the
+end of the range. The HBM sweep uses it with lam = omega_bar, and the HBM
+solve uses it with lam = the excitation amplitude (a homotopy from the
+static solution). Natural-parameter stepping lives in
+:func:`driveline.hbm.sweep` (``method="natural"``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ._newton import newton
+
+__all__ = ["ContinuationPath", "pseudo_arclength"]
+
+Fun = Callable[[NDArray[np.float64], float], tuple[NDArray, NDArray, NDArray]]
+
+
+@dataclass
+class ContinuationPath:
+    """Accepted points of a continuation run.
+
+    Attributes
+    ----------
+    u : list of ndarray
+        Solutions (in the caller's scaled unknowns).
+    lam : list of float
+        Parameter values.
+    iters : list of int
+        Corrector iterations per point.
+    folds : list of float
+        Parameter values where the path turned.
+    reached_end : bool
+    status : int
+        0 end reached; 1 step below h_min; 2 maximum steps; 3 left the range
+        through its start.
+    message : str
+    iterations, nfev : int
+        Totals over all correctors (rejected steps included).
+    """
+
+    u: list[NDArray[np.float64]] = field(default_factory=list)
+    lam: list[float] = field(default_factory=list)
+    iters: list[int] = field(default_factory=list)
+    folds: list[float] = field(default_factory=list)
+    reached_end: bool = False
+    status: int = 2
+    message: str = ""
+    iterations: int = 0
+    nfev: int = 0
+    rejected: int = 0
+
+
+def _tangent(Ju: NDArray, Jl: NDArray, prev: NDArray) -> NDArray:
+    n = Ju.shape[0]
+    A = np.empty((n + 1, n + 1))
+    A[:n, :n] = Ju
+    A[:n, n] = Jl
+    A[n] = prev
+    rhs = np.zeros(n + 1)
+    rhs[n] = 1.0
+    try:
+        t = np.linalg.solve(A, rhs)
+    except np.linalg.LinAlgError:
+        t = np.linalg.lstsq(A, rhs, rcond=None)[0]
+    t /= np.linalg.norm(t)
+    return t if t @ prev >= 0 else -t
+
+
+def pseudo_arclength(
+    fun: Fun,
+    u0: NDArray[np.float64],
+    lam0: float,
+    span: tuple[float, float],
+    tol: float = 1e-10,
+    h0: float = 0.01,
+    h_min: float = 1e-6,
+    h_max: float = 0.1,
+    max_steps: int = 5000,
+    max_iter: int = 12,
+    target_iter: int = 4,
+    min_cos: float = 0.7,
+    progress: Callable[[float], None] | None = None,
+) -> ContinuationPath:
+    """Follow the solution branch of ``fun(u, lam) = 0`` from ``(u0, lam0)`` across ``span``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(u, lam) -> (r, dr/du, dr/dlam)``, residual scaled so that
+        ``||r|| <= tol`` means converged.
+    u0 : ndarray
+        A converged solution at ``lam0``.
+    lam0 : float
+        Start parameter (normally ``span[0]``).
+    span : (float, float)
+        Start and end of the parameter range; the path stops when it reaches
+        the end (landing on it exactly) or leaves through the start.
+    tol : float
+        Corrector tolerance.
+    h0, h_min, h_max : float
+        Initial, minimum and maximum step in arclength of (u, lam).
+    max_steps : int
+        Maximum number of accepted plus rejected steps.
+    max_iter : int
+        Corrector iterations before a step is rejected.
+    target_iter : int
+        Corrector iterations the step control aims at.
+    min_cos : float
+        Minimum cosine between successive tangents; a sharper turn rejects
+        the step (unless the step is already at ``h_min``).
+    progress : callable, optional
+        Called with lam after every accepted point.
+    """
+    lo, hi = span
+    direction = 1.0 if hi > lo else -1.0
+    if not (h_min > 0 and h0 >= h_min and h_max >= h0):
+        raise ValueError(f"need 0 < h_min <= h0 <= h_max, got h_min={h_min}, h0={h0}, h_max={h_max}")
+    path = ContinuationPath()
+    u, lam = np.asarray(u0, dtype=float), float(lam0)
+    r, Ju, Jl = fun(u, lam)
+    path.nfev += 1
+    n = u.size
+    prev = np.zeros(n + 1)
+    prev[n] = direction
+    t = _tangent(Ju, Jl, prev)
+    path.u.append(u.copy())
+    path.lam.append(lam)
+    path.iters.append(0)
+    h = h0
+    end = hi
+    for _ in range(max_steps):
+        pred = np.concatenate([u, [lam]]) + h * t
+
+        def aug(v, pred=pred, t=t):
+            rr, JJu, JJl = fun(v[:n], v[n])
+            G = np.concatenate([rr, [t @ (v - pred)]])
+            JG = np.empty((n + 1, n + 1))
+            JG[:n, :n] = JJu
+            JG[:n, n] = JJl
+            JG[n] = t
+            return G, JG
+
+        res = newton(aug, pred, tol, max_iter)
+        path.iterations += res.iterations
+        path.nfev += res.nfev
+        ok = res.success
+        if ok:
+            v = res.x
+            # the corrector's last Jacobian is the one at the accepted point
+            JG = res.jacobian
+            t_new = _tangent(JG[:n, :n], JG[:n, n], t)
+            if t_new @ t < min_cos and h > h_min:
+                # a sharp turn: retry shorter, down to h_min, where a genuine
+                # corner of the branch (the AFT residual is only piecewise
+                # smooth for a kinked force) is accepted
+                path.rejected += 1
+                h = max(0.5 * h, h_min)
+                continue
+        if not ok:
+            path.rejected += 1
+            h *= 0.5
+            if h < h_min:
+                path.status = 1
+                path.message = (f"step size fell below h_min = {h_min:g} at lam = {lam:.6g}: "
+                                f"the corrector did not converge ({res.message})")
+                return path
+            continue
+        lam_new = float(v[n])
+        # the end of the range: land on it exactly with lam fixed
+        if (lam_new - end) * direction >= 0:
+            frac = (end - lam) / (lam_new - lam) if lam_new != lam else 1.0
+            guess = u + frac * (v[:n] - u)
+            fin = newton(lambda w: fun(w, end)[:2], guess, tol, max_iter)
+            path.iterations += fin.iterations
+            path.nfev += fin.nfev
+            if fin.success:
+                path.u.append(fin.x)
+                path.lam.append(float(end))
+                path.iters.append(fin.iterations)
+                path.reached_end = True
+                path.status = 0
+                path.message = "reached the end of the range"
+                if progress is not None:
+                    progress(float(end))
+                return path
+            h *= 0.5
+            path.rejected += 1
+            if h < h_min:
+                path.status = 1
+                path.message = f"could not land on the end of the range lam = {end:g}"
+                return path
+            continue
+        if (lam_new - lo) * direction < 0:
+            path.u.append(v[:n].copy())
+            path.lam.append(lam_new)
+            path.iters.append(res.iterations)
+            path.status = 3
+            path.message = f"the branch turned back and left the range through its start lam = {lo:g}"
+            return path
+        if np.sign(t_new[n]) != np.sign(t[n]) and t[n] != 0:
+            path.folds.append(lam_new)
+        u, lam, t = v[:n].copy(), lam_new, t_new
+        path.u.append(u.copy())
+        path.lam.append(lam)
+        path.iters.append(res.iterations)
+        if progress is not None:
+            progress(lam)
+        factor = math.sqrt(target_iter / max(res.iterations, 1))
+        h = float(np.clip(h * np.clip(factor, 0.5, 2.0), h_min, h_max))
+    path.status = 2
+    path.message = f"maximum number of steps ({max_steps}) reached at lam = {lam:.6g}"
+    return path

@@ -1,0 +1,215 @@
+"""Tests of the harmonic balance (layers 1-2 of DESIGN.md)."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import driveline as dl
+from driveline import hbm
+
+
+@pytest.fixture(scope="module")
+def p():
+    return dl.DrivelineParams.paper()
+
+
+def smooth_driveline(p):
+    """The driveline with a mesh smooth on the scale of the AFT samples (for FD checks)."""
+    return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=2e-6, n=6))
+
+
+def test_aft_round_trip():
+    sys_ = dl.DuffingOscillator()
+    for N, nt in ((1, 8), (6, 32), (12, 1024)):
+        hb = hbm.HarmonicBalance(sys_, N, n_time=nt)
+        z = np.random.default_rng(N).standard_normal(hb.size)
+        np.testing.assert_allclose(hb.P @ hb.time_samples(z)[0], z, rtol=0, atol=1e-13)
+        # the samples are the trigonometric polynomial at those instants
+        t = np.arange(nt) * 2 * np.pi / (nt * hb.Omega(1.0))
+        np.testing.assert_allclose(hb.evaluate(z, t, 1.0)[0], hb.time_samples(z)[0], atol=1e-12)
+
+
+@pytest.mark.parametrize("make", [smooth_driveline, lambda p: dl.DuffingOscillator(gamma=2.0)])
+@pytest.mark.parametrize("nu", [1, 2])
+def test_jacobians_against_finite_differences(p, make, nu):
+    sys_ = make(p)
+    hb = hbm.HarmonicBalance(sys_, 5 * nu if nu > 1 else 5, nu=nu)
+    rng = np.random.default_rng(1)
+    if isinstance(sys_, dl.Driveline):
+        z = hbm.solve(sys_, 1.0, hb.N, nu=nu, stability=False).coefficients.ravel()
+        z = z + 0.02 * hb.scale * rng.standard_normal(hb.size)
+    else:
+        z = 0.5 * rng.standard_normal(hb.size)
+    w = 0.93
+    R, J, dw, da = hb.residual(z, w, amp=0.7)
+    for j in range(hb.size):
+        h = 1e-6 * hb.scale[j]
+        e = np.zeros(hb.size)
+        e[j] = h
+        fd = (hb.residual(z + e, w, 0.7, False)[0] - hb.residual(z - e, w, 0.7, False)[0]) / (2 * h)
+        np.testing.assert_allclose(J[:, j], fd, rtol=1e-5, atol=1e-7 * np.abs(J).max())
+    hw = 1e-6
+    fdw = (hb.residual(z, w + hw, 0.7, False)[0] - hb.residual(z, w - hw, 0.7, False)[0]) / (2 * hw)
+    np.testing.assert_allclose(dw, fdw, rtol=1e-6, atol=1e-8 * np.abs(dw).max())
+    fda = (hb.residual(z, w, 0.7 + 1e-6, False)[0] - hb.residual(z, w, 0.7 - 1e-6, False)[0]) / 2e-6
+    np.testing.assert_allclose(da, fda, rtol=1e-6, atol=1e-12)
+
+
+def test_linear_system_matches_exact_response():
+    M = np.array([[2.0, 0.1], [0.1, 1.0]])
+    C = np.array([[0.2, -0.1], [-0.1, 0.1]])
+    K = np.array([[3.0, -1.0], [-1.0, 2.0]])
+    ex = dl.Excitation(mean=np.array([1.0, 0.5]),
+                       harmonics={1: np.array([1.0 + 0.5j, 0.0]), 3: np.array([0.0, 0.2j])})
+    lin = dl.LinearSystem(M, C, K, ex, omega_ref=1.0)
+    for w in (0.4, 1.1, 2.5):
+        sol = hbm.solve(lin, w, harmonics=4, stability=False)
+        assert sol.success
+        exact = lin.harmonic_response(w)
+        Z = sol.coefficients
+        np.testing.assert_allclose(Z[:, 0], exact[0].real, rtol=1e-10)
+        for k in (1, 3):
+            got = Z[:, 2 * k - 1] - 1j * Z[:, 2 * k]  # a_k - i b_k
+            np.testing.assert_allclose(got, exact[k], rtol=1e-10, atol=1e-14)
+        np.testing.assert_allclose(Z[:, [3, 4, 7, 8]], 0.0, atol=1e-14)  # harmonics 2 and 4 absent
+
+
+def test_duffing_one_harmonic_backbone_and_fold_passage():
+    duff = dl.DuffingOscillator(m=1.0, c=0.05, k=1.0, gamma=1.0, F=0.3)
+    sw = hbm.sweep(duff, (0.5, 2.5), harmonics=1, step=0.02)
+    assert sw.success, sw.message
+    w = np.array([q.omega_bar for q in sw.points])
+    A = np.array([np.hypot(*q.coefficients[0, 1:3]) for q in sw.points])
+    # every point on the analytic amplitude-frequency curve
+    np.testing.assert_allclose(duff.one_harmonic_residual(A, w * duff.omega_ref), 0.0, atol=1e-8)
+    # the hardening curve folds twice: the path turned back and then forward again
+    assert len(sw.folds) == 2
+    assert np.any(np.diff(w) < 0)
+    # the middle branch, where omega_bar runs backwards between the folds, is
+    # unstable; the points well before and after are stable
+    backwards = np.concatenate([[False], np.diff(w) < 0])
+    stable = np.array([q.stable for q in sw.points])
+    assert backwards.sum() > 5
+    inner = np.nonzero(backwards)[0][1:-1]
+    assert not stable[inner].any()
+    assert stable[:5].all() and stable[-5:].all()
+
+
+def test_hill_exponents_against_floquet_multipliers():
+    duff = dl.DuffingOscillator(m=1.0, c=0.05, k=1.0, gamma=1.0, F=0.3)
+    sw = hbm.sweep(duff, (0.5, 2.5), harmonics=9, step=0.02)
+    w = np.array([q.omega_bar for q in sw.points])
+    i_top = int(np.argmax([np.hypot(*q.coefficients[0, 1:3]) for q in sw.points]))
+    checked = {True: 0, False: 0}
+    for q in (sw.points[i_top - 5], sw.points[i_top + 8]):
+        T = q.period
+        W = q.hb.Omega(q.omega_bar)
+
+        def var(t, y, q=q):
+            x = q(np.array([t]))[0, 0]
+            kt = duff.k + 3 * duff.gamma * x**2
+            Y = y.reshape(2, 2)
+            A = np.array([[0.0, 1.0], [-kt / duff.m, -duff.c / duff.m]])
+            return (A @ Y).ravel()
+
+        mono = solve_ivp(var, (0, T), np.eye(2).ravel(), rtol=1e-12, atol=1e-12).y[:, -1].reshape(2, 2)
+        mu = np.sort_complex(np.linalg.eigvals(mono))
+        s = q.floquet_exponents
+        mu_hill = np.exp(s * T)
+        # Hill's exponents are defined up to i k Omega; compare the multipliers
+        for m_ in mu:
+            assert np.min(np.abs(mu_hill - m_)) < 1e-6 * max(1.0, abs(m_))
+        assert q.stable == bool(np.all(np.abs(mu) < 1 + 1e-9))
+        checked[q.stable] += 1
+        assert W > 0
+    assert checked == {True: 1, False: 1}, "one stable and one unstable point should be checked"
+    assert w.size > 10
+
+
+def test_driveline_sweep_converges_everywhere_with_small_residual(p):
+    sys_ = dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    sw = hbm.sweep(sys_, (0.5, 1.5), harmonics=6, stability=False)
+    assert sw.success, sw.message
+    df = sw.to_frame()
+    assert list(df.columns) == hbm.FRAME_COLUMNS
+    assert (df["residual"] <= sw.settings["tol"]).all()
+    assert df["converged"].all()
+    assert df["omega_bar"].iloc[0] == 0.5 and df["omega_bar"].iloc[-1] == 1.5
+    assert set(df["regime"]) == {"no-impact", "single-sided", "double-sided"}
+
+
+def test_solve_finds_double_sided_solution_on_its_own(p):
+    sys_ = dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    sol = hbm.solve(sys_, 1.0, harmonics=6)
+    assert sol.success and sol.residual <= 1e-10
+    assert sol.stats()["regime"] == "double-sided"
+    # the same solution as the continuation reaches
+    sw = hbm.sweep(sys_, (0.9, 1.0), harmonics=6, stability=False)
+    np.testing.assert_allclose(sol.coefficients, sw.points[-1].coefficients, rtol=0,
+                               atol=1e-8 * np.abs(sol.coefficients).max())
+    th = sol.time_history()
+    assert list(th.columns) == ["t", "delta1", "delta2", "delta3", "F_gu"]
+    assert th["t"].iloc[-1] < sol.period
+    # refined extremes are at least as extreme as the samples, and close to them
+    st = sol.stats()
+    assert st["force_max"] >= th["F_gu"].max() - 1e-9
+    assert st["force_max"] == pytest.approx(th["F_gu"].max(), rel=1e-4)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(harmonics=0), "harmonics must be an integer >= 1"),
+        (dict(harmonics=2.5), "harmonics must be an integer"),
+        (dict(nu=0), "nu must be an integer >= 1"),
+        (dict(harmonics=6, n_time=8), "at least 2N\\+1 = 13"),
+        (dict(harmonics=6, n_time=100), "power of two"),
+    ],
+)
+def test_bad_discretisation_raises(p, kwargs, match):
+    sys_ = dl.Driveline(p, dl.ExactBacklash(b=p.b))
+    with pytest.raises(ValueError, match=match):
+        hbm.solve(sys_, 1.0, **kwargs)
+
+
+@pytest.mark.parametrize("w", [0.0, -1.0, float("nan"), "fast"])
+def test_bad_frequency_raises(p, w):
+    sys_ = dl.Driveline(p, dl.ExactBacklash(b=p.b))
+    with pytest.raises(ValueError, match="omega_bar must be"):
+        hbm.solve(sys_, w)
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(omega_bar=(1.5, 0.5)), "empty or reversed"),
+        (dict(omega_bar=(1.0, 1.0)), "empty or reversed"),
+        (dict(omega_bar=(0.0, 1.0)), "omega_bar must be"),
+        (dict(omega_bar=1.0), "pair"),
+        (dict(method="secant"), "method must be"),
+        (dict(direction="sideways"), "direction must be"),
+        (dict(step=-0.1), "step must be > 0"),
+    ],
+)
+def test_bad_sweep_arguments_raise(p, kwargs, match):
+    sys_ = dl.Driveline(p, dl.ExactBacklash(b=p.b))
+    args = dict(omega_bar=(0.5, 1.5)) | kwargs
+    with pytest.raises(ValueError, match=match):
+        hbm.sweep(sys_, **args)
+
+
+def test_not_a_system_raises():
+    with pytest.raises(ValueError, match="system protocol"):
+        hbm.HarmonicBalance(object(), 3)
+
+
+def test_natural_and_down_sweeps(p):
+    sys_ = dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    nat = hbm.sweep(sys_, (0.6, 0.7), harmonics=6, method="natural", step=0.01, stability=False)
+    assert nat.success and len(nat.points) == 11
+    down = hbm.sweep(sys_, (0.6, 0.7), harmonics=6, direction="down", stability=False)
+    assert down.points[0].omega_bar == 0.7 and down.points[-1].omega_bar == 0.6
+    # both find the same (non-impacting, unique) solution at 0.65
+    a = [q for q in nat.points if abs(q.omega_bar - 0.65) < 1e-12][0]
+    b = hbm.solve(sys_, 0.65, 6, guess=down.points[-1], stability=False)
+    np.testing.assert_allclose(a.coefficients, b.coefficients, atol=1e-9 * np.abs(a.coefficients).max())
