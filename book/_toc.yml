@@ -11,6 +11,11 @@ parts:
       - file: fig04_model3_order
       - file: fig05_model3_eps2
       - file: fig06_model_comparison
+  - caption: Harmonic balance (Sect. 3.2 and 4.2 of the paper)
+    chapters:
+      - file: hbm_method
+      - file: fig07_hbm_models
+      - file: fig13_eps2_effect
   - caption: About this companion
     chapters:
       - file: design

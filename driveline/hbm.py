@@ -156,7 +156,8 @@ class HarmonicBalance:
         """Jacobian blocks that can be nonzero: pairs of the system's ``nonlinear_dofs``
         (all DOFs if the system does not say)."""
         dofs = getattr(self.system, "nonlinear_dofs", None)
-        dofs = range(self.ndof) if dofs is None else dofs
+        dofs = tuple(range(self.ndof)) if dofs is None else tuple(dofs)
+        self._nl_dofs = dofs
         return [(i, j) for i in dofs for j in dofs]
 
     def linear_operator(self, omega_bar: float) -> NDArray[np.float64]:
@@ -196,13 +197,19 @@ class HarmonicBalance:
         """
         L = self.linear_operator(omega_bar)
         X = self.time_samples(z)
-        fnl = self.system.nonlinear_force(X)
-        R = L @ z + (fnl @ self.P.T).ravel() - self.F_mean - amp * self.F_harm
+        both = getattr(self.system, "nonlinear_force_and_jacobian", None)
+        if jacobian and both is not None:
+            fnl, Jt = both(X)
+        else:
+            fnl = self.system.nonlinear_force(X)
+            Jt = self.system.nonlinear_jacobian(X) if jacobian else None
+        R = L @ z - self.F_mean - amp * self.F_harm
+        nc = self.nc
+        for i in self._nl_dofs:
+            R[i * nc:(i + 1) * nc] += self.P @ fnl[i]
         if not jacobian:
             return R, None, None, None
         J = L.copy()
-        Jt = self.system.nonlinear_jacobian(X)
-        nc = self.nc
         for i, j in self._blocks:
             J[i * nc:(i + 1) * nc, j * nc:(j + 1) * nc] += self.P @ (Jt[i, j][:, None] * self.E)
         W = self.Omega(omega_bar)
@@ -536,11 +543,16 @@ class Sweep:
     folds: list[float] = field(default_factory=list)
     settings: dict[str, Any] = field(default_factory=dict)
     failures: list[dict[str, Any]] = field(default_factory=list)
+    segments: list[int] | None = None
 
     def to_frame(self) -> pd.DataFrame:
-        """One row per solution point; columns as in DESIGN.md (SI units)."""
+        """One row per solution point; columns as in DESIGN.md (SI units), plus
+        ``segment``: the stretch of the path a point belongs to (a restart after
+        a failure starts a new one; plots do not join segments)."""
         rows = [p.row() for p in self.points]
-        return pd.DataFrame(rows, columns=FRAME_COLUMNS)
+        df = pd.DataFrame(rows, columns=FRAME_COLUMNS)
+        df["segment"] = self.segments if self.segments is not None else 0
+        return df
 
 
 FRAME_COLUMNS = [
@@ -647,6 +659,7 @@ def sweep(
     pts: list[HBMResult] = []
     failures: list[dict[str, Any]] = []
     folds: list[float] = []
+    segments: list[int] = []
     start, w_start = first, w0
     while True:
         path = pseudo_arclength(
@@ -656,6 +669,7 @@ def sweep(
         )
         folds += path.folds
         pts += [_accepted(hb, u, lam, it, stability) for u, lam, it in zip(path.u, path.lam, path.iters)]
+        segments += [segments[-1] + 1 if segments else 0] * len(path.u)
         if path.reached_end or not restart or path.status == 3:
             break
         w_fail = path.lam[-1]
@@ -682,7 +696,8 @@ def sweep(
                               f"{failures[-1]['omega_bar']:.4g}")
     else:
         status, message = path.status, path.message
-    return Sweep(pts, ok, status, message, folds=folds, settings=settings, failures=failures)
+    return Sweep(pts, ok, status, message, folds=folds, settings=settings, failures=failures,
+                 segments=segments)
 
 
 def _accepted(hb: HarmonicBalance, u: NDArray, lam: float, iters: int, stability: bool) -> HBMResult:
@@ -705,6 +720,7 @@ def _natural_sweep(hb, first, w0, w1, step, tol, max_iter, stability, progress, 
     if abs(grid[-1] - w1) > 1e-12:
         grid = np.append(grid, w1)
     pts = [first]
+    segments = [0]
     failures = []
     last = first
     for w in grid[1:]:
@@ -721,6 +737,7 @@ def _natural_sweep(hb, first, w0, w1, step, tol, max_iter, stability, progress, 
                 last = fresh
         if nres.success or (restart and last.omega_bar == float(w)):
             pts.append(last)
+            segments.append(len(failures))
             if progress is not None:
                 progress(float(w))
         else:
@@ -730,4 +747,5 @@ def _natural_sweep(hb, first, w0, w1, step, tol, max_iter, stability, progress, 
     missing = len(grid) - len(pts)
     msg = ("all points converged" if ok else
            f"{missing} of {len(grid)} points did not converge ({len(failures)} failures from the previous point)")
-    return Sweep(pts, ok, 0 if ok else 1, msg, settings=settings, failures=failures)
+    return Sweep(pts, ok, 0 if ok else 1, msg, settings=settings, failures=failures,
+                 segments=segments)

@@ -8,13 +8,14 @@ in the paper; the data stay in SI.
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import numpy as np
 import pandas as pd
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .studies import Study
 
-__all__ = ["use_book_style", "show_claims", "fig02", "fig03", "fig04", "fig05", "fig06"]
+__all__ = ["use_book_style", "show_claims", "fig02", "fig03", "fig04", "fig05", "fig06", "fig07", "fig13"]
 
 MM = 1e3  # m -> mm
 
@@ -45,7 +46,8 @@ def show_claims(claims: pd.DataFrame):
     cols = ["where", "statement", "paper", "ours", "tolerance", "status", "note"]
     return (
         claims[cols]
-        .style.hide(axis="index")
+        .style.format(escape="html")
+        .hide(axis="index")
         .map(lambda s: f"background-color: {colours.get(s, '')}", subset=["status"])
     )
 
@@ -162,5 +164,74 @@ def fig06(study: Study) -> Figure:
         f"n = {study.settings['n']})",
         y=1.0,
     )
+    fig.tight_layout()
+    return fig
+
+
+def _sweep_lines(ax, df: pd.DataFrame, col: str, color, ls, label=None, scale=MM) -> None:
+    """One sweep column against omega_bar; unstable stretches thin and dotted, gaps left open."""
+    w = df["omega_bar"].to_numpy()
+    y = df[col].to_numpy() * scale
+    stable = df["stable"].astype("boolean").fillna(True).to_numpy(dtype=bool)
+    # break the line where the sweep skipped a stretch (restart after a failure)
+    gap = np.concatenate([[False], np.diff(df["segment"].to_numpy()) != 0])
+    seg_id = np.cumsum(gap | np.concatenate([[False], stable[1:] != stable[:-1]]))
+    first = True
+    for sid in np.unique(seg_id):
+        m = seg_id == sid
+        idx = np.nonzero(m)[0]
+        if idx[0] > 0 and not gap[idx[0]]:
+            idx = np.concatenate([[idx[0] - 1], idx])  # join to the previous segment
+        st = stable[idx[-1]]
+        ax.plot(w[idx], y[idx], color=color, ls=ls if st else ":", lw=1.6 if st else 0.9,
+                label=label if first else None)
+        first = False
+
+
+def _band_lines(ax, b_m: float) -> None:
+    for yv in (0.5 * b_m * MM, -0.5 * b_m * MM):
+        ax.axhline(yv, color="0.5", lw=0.8, ls="-", alpha=0.6)
+
+
+def fig07(study: Study) -> Figure:
+    """Fig. 7: delta2 max/mean/min against omega_bar for Models I, II, III."""
+    use_book_style()
+    df = study.frames["sweep"]
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    styles = {"Model I": (COLORS["I"], ":"), "Model II": (COLORS["II"], "--"),
+              "Model III": (COLORS["III"], "-.")}
+    for case, (c, ls) in styles.items():
+        d = df[df["case"] == case]
+        for col in ("delta2_max", "delta2_mean", "delta2_min"):
+            _sweep_lines(ax, d, col, c, ls, label=case if col == "delta2_max" else None)
+    _band_lines(ax, study.settings["b_m"])
+    ax.set_xlabel(r"$\bar\omega$")
+    ax.set_ylabel(r"$\delta_2$ max, mean, min [mm]")
+    ax.set_title(f"HBM, N = {study.settings['harmonics']} (thin dotted: unstable by Hill's method)",
+                 fontsize=10)
+    ax.legend(loc="lower left")
+    fig.tight_layout()
+    return fig
+
+
+def fig13(study: Study) -> Figure:
+    """Fig. 13: (a) delta2 max/mean/min and (b) RMS for several eps2."""
+    use_book_style()
+    df = study.frames["sweep"]
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    colors = ["tab:blue", "tab:red", "black"]
+    styles = ["-", ":", "--"]
+    for case, c, ls in zip(df["case"].unique(), colors, styles):
+        d = df[df["case"] == case]
+        for col in ("delta2_max", "delta2_mean", "delta2_min"):
+            _sweep_lines(a, d, col, c, ls, label=case.replace("eps2", r"$\varepsilon_2$") if col == "delta2_max" else None)
+        _sweep_lines(bx, d, "delta2_rms", c, ls, label=case.replace("eps2", r"$\varepsilon_2$"))
+    _band_lines(a, study.settings["b_m"])
+    a.set_title(r"(a) $\delta_2$ max, mean, min", fontsize=10)
+    bx.set_title(r"(b) $\delta_2$ RMS", fontsize=10)
+    for ax in (a, bx):
+        ax.set_xlabel(r"$\bar\omega$")
+        ax.set_ylabel("[mm]")
+    a.legend(loc="lower left")
     fig.tight_layout()
     return fig

@@ -1,10 +1,13 @@
 """Compare regenerated results with the committed reference in ``data/results/``.
 
-Tables written by the studies are compared column by column: numeric columns
-within ``rtol``/``atol`` (scaled by the column's magnitude), text columns
-exactly. Curves from continuation sweeps, whose points move when a step size
-changes, will be compared by arc-length nearest distance (see the harmonic
-balance issue); the studies here are evaluated on fixed grids.
+Tables written by the studies on fixed grids are compared column by column:
+numeric columns within ``rtol``/``atol`` (scaled by the column's magnitude),
+text columns exactly. Sweep tables (they have ``omega_bar`` and ``case``
+columns), whose points move when a continuation step changes, are compared as
+curves: every new point (omega_bar, column) must lie within ``curve_tol`` of
+the reference polyline, and every reference point within 5 ``curve_tol`` of
+the new one, distances measured after scaling both axes by the reference's
+range (the arc-length nearest distance).
 """
 
 from __future__ import annotations
@@ -14,7 +17,51 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["compare_frames", "compare_dirs"]
+__all__ = ["compare_frames", "compare_curves", "compare_dirs", "curve_distance"]
+
+#: columns of a sweep table that are not curves (counters and flags)
+_NOT_CURVES = {"omega_bar", "iterations", "residual", "segment", "converged", "stable", "regime", "case"}
+
+
+def curve_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    """Distance of each point (rows of ``pts``, shape (m, 2)) to the polyline ``poly`` (k, 2)."""
+    if len(poly) == 1:
+        return np.linalg.norm(pts - poly[0], axis=1)
+    a, b = poly[:-1], poly[1:]
+    ab = b - a
+    L2 = np.einsum("ij,ij->i", ab, ab)
+    L2[L2 == 0] = 1.0
+    ap = pts[:, None, :] - a[None, :, :]
+    t = np.clip(np.einsum("mkj,kj->mk", ap, ab) / L2, 0.0, 1.0)
+    proj = a[None] + t[..., None] * ab[None]
+    return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(-1)).min(axis=1)
+
+
+def compare_curves(new: pd.DataFrame, ref: pd.DataFrame, curve_tol: float = 1e-2) -> list[str]:
+    """Differences between two sweep tables compared as curves (see the module docstring)."""
+    problems: list[str] = []
+    if set(new["case"]) != set(ref["case"]):
+        return [f"cases differ: {sorted(set(new['case']))} vs reference {sorted(set(ref['case']))}"]
+    cols = [c for c in ref.columns if c not in _NOT_CURVES and pd.api.types.is_numeric_dtype(ref[c])]
+    for case in ref["case"].unique():
+        a, b = new[new["case"] == case], ref[ref["case"] == case]
+        for col in cols:
+            rx = np.ptp(b["omega_bar"]) or 1.0
+            ry = np.ptp(b[col]) or (abs(b[col]).max() or 1.0)
+            pa = np.column_stack([a["omega_bar"] / rx, a[col] / ry])
+            pb = np.column_stack([b["omega_bar"] / rx, b[col] / ry])
+            # new points must lie on the reference polyline; the reference must
+            # be covered by the new curve, more loosely (a coarser polyline
+            # cuts the corners of sharp features)
+            d = curve_distance(pa, pb).max()
+            cover = curve_distance(pb, pa).max()
+            if not d <= curve_tol:
+                problems.append(f"{case}, {col}: a point lies {d:.3g} (scaled) off the reference curve, "
+                                f"tolerance {curve_tol:g}")
+            elif not cover <= 5 * curve_tol:
+                problems.append(f"{case}, {col}: part of the reference curve is {cover:.3g} (scaled) "
+                                f"from the new one, tolerance {5 * curve_tol:g}")
+    return problems
 
 
 def compare_frames(
@@ -76,7 +123,11 @@ def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict
     for name in sorted(new_files - ref_files):
         out[name] = ["regenerated but not in the committed reference"]
     for name in sorted(new_files & ref_files):
-        diff = compare_frames(pd.read_csv(new_dir / name), pd.read_csv(ref_dir / name), **tol)
+        a, b = pd.read_csv(new_dir / name), pd.read_csv(ref_dir / name)
+        if {"omega_bar", "case"} <= set(b.columns):
+            diff = compare_curves(a, b, tol.get("curve_tol", 1e-2))
+        else:
+            diff = compare_frames(a, b, **{k: v for k, v in tol.items() if k != "curve_tol"})
         if diff:
             out[name] = diff
     return out

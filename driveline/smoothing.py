@@ -102,6 +102,10 @@ class SmoothingModel(ABC):
     def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
         """Exact derivative d delta / d rho [-]."""
 
+    def delta_and_prime(self, rho: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``(delta(rho), delta_prime(rho))`` in one call (models may share work)."""
+        return self.delta(rho), self.delta_prime(rho)
+
 
 @dataclass(frozen=True)
 class ExactBacklash(SmoothingModel):
@@ -322,6 +326,15 @@ class ModelIII(SmoothingModel):
         inner = np.clip(a - self.B1, 0.0, self.n * self.eps2)
         return np.where(a >= self.B2, 1.0, self._poly_prime(inner))
 
+    def _piecewise_both(self, rho: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        r = _finite_array(rho)
+        a = np.abs(r)
+        s = np.clip(a - self.B1, 0.0, self.n * self.eps2) / (self.n * self.eps2)
+        contact = a >= self.B2
+        sp = s ** (self.n - 1)
+        g = np.where(contact, a - 0.5 * self.b, self.eps2 * sp * s)
+        return np.sign(r) * g, np.where(contact, 1.0, sp)
+
     # -- Eq. (9c): tanh switches ----------------------------------------------
     def delta_switched(self, rho: ArrayLike, sigma: float | None = None) -> NDArray[np.float64]:
         """delta(rho) [m] from Eq. (9c), the pieces joined by tanh switches.
@@ -385,3 +398,8 @@ class ModelIII(SmoothingModel):
         if self.sigma is None:
             return self.delta_prime_piecewise(rho)
         return self.delta_prime_switched(rho)
+
+    def delta_and_prime(self, rho: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if self.sigma is None:
+            return self._piecewise_both(rho)
+        return self.delta_switched(rho), self.delta_prime_switched(rho)

@@ -454,3 +454,223 @@ REGISTRY: dict[str, Callable[[], Study]] = {
     "fig05": fig05_model3_eps2,
     "fig06": fig06_model_comparison,
 }
+
+
+# --------------------------------------------------------------------------
+# harmonic balance sweeps: Figs 7 and 13
+# --------------------------------------------------------------------------
+def _sweep_frame(sw, case: str) -> pd.DataFrame:
+    df = sw.to_frame()
+    df.insert(0, "case", case)
+    return df
+
+
+def _crossings(w: np.ndarray, y: np.ndarray, level: float) -> list[float]:
+    """omega_bar where the sampled curve y(w) crosses ``level`` (linear interpolation)."""
+    s = y - level
+    out = []
+    for i in np.nonzero(np.sign(s[:-1]) != np.sign(s[1:]))[0]:
+        out.append(float(w[i] - s[i] * (w[i + 1] - w[i]) / (s[i + 1] - s[i])))
+    return out
+
+
+def impact_bands(frame: pd.DataFrame, b: float) -> dict[str, tuple[float, float]]:
+    """Impact band (delta2_min crosses b/2) and double-sided band (crosses -b/2) of a sweep.
+
+    Returns the first and last crossing of each level, as ``(low, high)``
+    omega_bar; NaN when the level is never crossed.
+    """
+    w, dmin = frame["omega_bar"].to_numpy(), frame["delta2_min"].to_numpy()
+    out = {}
+    for key, level in (("impact", 0.5 * b), ("double_sided", -0.5 * b)):
+        c = _crossings(w, dmin, level)
+        out[key] = (min(c), max(c)) if c else (np.nan, np.nan)
+    return out
+
+
+def _curve_gap(a: pd.DataFrame, b: pd.DataFrame, col: str) -> float:
+    """Largest difference of column ``col`` between two sweeps, on the common omega_bar range.
+
+    Both curves are interpolated on a common grid; they must be single-valued
+    in omega_bar there (true for the N = 6 driveline sweeps, which have no folds).
+    """
+    lo = max(a["omega_bar"].min(), b["omega_bar"].min())
+    hi = min(a["omega_bar"].max(), b["omega_bar"].max())
+    g = np.linspace(lo, hi, 2001)
+    ya = np.interp(g, a["omega_bar"], a[col])
+    yb = np.interp(g, b["omega_bar"], b[col])
+    return float(np.max(np.abs(ya - yb)))
+
+
+def fig07_model_sweeps(
+    params: DrivelineParams | None = None,
+    harmonics: int = 6,
+    omega_bar: tuple[float, float] = (0.5, 1.5),
+    sigma: float | None = None,
+) -> Study:
+    """HBM sweeps with Models I, II and III at N harmonics (Fig. 7).
+
+    Each model is swept up by pseudo-arclength continuation with restart on
+    failure (a failed stretch shows as a gap and is listed in the
+    ``failures`` frame). Model III uses the paper's eps2 and n; Models I and
+    II the paper's sigma_g.
+    """
+    from . import hbm
+
+    p = _params(params)
+    sigma = p.sigma_g if sigma is None else sigma
+    models = {
+        "Model I": ModelI(b=p.b, sigma=sigma),
+        "Model II": ModelII(b=p.b, sigma=sigma),
+        "Model III": ModelIII(b=p.b, eps2=p.eps2, n=p.n),
+    }
+    frames, fails, sweeps = [], [], {}
+    for name, m in models.items():
+        sw = hbm.sweep(Driveline(p, m), omega_bar, harmonics=harmonics, restart=True)
+        sweeps[name] = sw
+        frames.append(_sweep_frame(sw, name))
+        for f in sw.failures:
+            fails.append({"case": name, **f})
+    sweep_df = pd.concat(frames, ignore_index=True)
+    fail_df = pd.DataFrame(fails, columns=["case", "omega_bar", "status", "message", "residual"])
+    by = {k: sweep_df[sweep_df["case"] == k] for k in models}
+    h = 0.5 * p.b
+    gaps = {
+        (a, c): max(_curve_gap(by[a], by[c], col) for col in ("delta2_max", "delta2_mean", "delta2_min"))
+        for a, c in (("Model I", "Model III"), ("Model II", "Model III"), ("Model I", "Model II"))
+    }
+    worst = max(gaps.values())
+    bands = impact_bands(by["Model III"], p.b)
+    lo, hi = bands["impact"]
+    dlo, dhi = bands["double_sided"]
+    n_fail = {k: len(s.failures) for k, s in sweeps.items()}
+    rows = [
+        verdict(
+            "fig07_models_agree",
+            f"largest difference of delta2 max/mean/min between models: {worst / h * 100:.2f} % of b/2",
+            holds=bool(worst <= 0.02 * h),
+            note="compared on the omega_bar range every model covers; failed stretches: "
+            + ", ".join(f"{k}: {v}" for k, v in n_fail.items()),
+        ),
+        verdict("fig07_impact_band_low", lo, note="Model III: delta2_min crosses b/2 (contact lost)"),
+        verdict("fig07_impact_band_high", hi, note="Model III: delta2_min crosses back above b/2"),
+        verdict("fig08_double_sided_low", dlo, note="Model III HBM: delta2_min crosses -b/2"),
+        verdict("fig08_double_sided_high", dhi, note="Model III HBM: delta2_min crosses back above -b/2"),
+    ]
+    settings = {"harmonics": harmonics, "omega_bar": omega_bar, "sigma_per_m": sigma, "eps2_m": p.eps2,
+                "n": p.n, "b_m": p.b, "n_time": sweeps["Model III"].settings["n_time"],
+                "tol": sweeps["Model III"].settings["tol"]}
+    return Study("fig07", {"sweep": sweep_df, "failures": fail_df}, claims_frame(rows), settings)
+
+
+def contact_loss_eps2(
+    params: DrivelineParams | None = None,
+    omega_bars: tuple[float, ...] = (0.6, 1.3),
+    harmonics: int = 6,
+    n: int | None = None,
+    bracket: tuple[float, float] = (1e-8, 2.6e-6),
+    rtol: float = 0.01,
+) -> pd.DataFrame:
+    """Smallest eps2 at which delta2_max < b/2 at frequencies outside the impact band.
+
+    For each omega_bar, bisection in log(eps2) on the sign of delta2_max - b/2
+    of the HBM solution (Model III, order n). Returns one row per omega_bar
+    with ``eps2_m`` (NaN if no sign change in ``bracket``), the bracket
+    width, and the static estimate ``F / (k_g ((n-1)/n)^n)`` with F the
+    largest mesh force of the solution at the lower end.
+    """
+    from . import hbm
+
+    p = _params(params)
+    n = p.n if n is None else n
+
+    def margin(e: float, w: float) -> tuple[float, float]:
+        s = Driveline(p, ModelIII(b=p.b, eps2=e, n=n))
+        sol = hbm.solve(s, w, harmonics, stability=False)
+        st = sol.stats()
+        return st["delta2_max"] - 0.5 * p.b, st["force_max"]
+
+    rows = []
+    for w in omega_bars:
+        a, c = bracket
+        ma, Fa = margin(a, w)
+        mc, _ = margin(c, w)
+        if ma < 0 or mc >= 0:
+            rows.append({"omega_bar": w, "eps2_m": np.nan, "bracket_m": np.nan,
+                         "static_estimate_m": np.nan, "force_max_N": Fa})
+            continue
+        while c / a > 1 + rtol:
+            mid = float(np.sqrt(a * c))
+            if margin(mid, w)[0] >= 0:
+                a = mid
+            else:
+                c = mid
+        est = Fa / (p.k_g * ((n - 1) / n) ** n)
+        rows.append({"omega_bar": w, "eps2_m": c, "bracket_m": c - a, "static_estimate_m": est,
+                     "force_max_N": Fa})
+    return pd.DataFrame(rows)
+
+
+def fig13_eps2_effect(
+    params: DrivelineParams | None = None,
+    eps2_values: tuple[float, ...] = (1e-8, 5e-8, 1e-7),
+    harmonics: int = 6,
+    omega_bar: tuple[float, float] = (0.5, 1.5),
+) -> Study:
+    """HBM sweeps of Model III for several eps2 (Fig. 13), and where delta2_max < b/2 appears."""
+    from . import hbm
+
+    p = _params(params)
+    frames, sweeps = [], {}
+    for e in eps2_values:
+        sw = hbm.sweep(Driveline(p, ModelIII(b=p.b, eps2=e, n=p.n)), omega_bar, harmonics=harmonics,
+                       restart=True)
+        sweeps[e] = sw
+        frames.append(_sweep_frame(sw, f"eps2={e * 1e3:g} mm"))
+    sweep_df = pd.concat(frames, ignore_index=True)
+    h = 0.5 * p.b
+    ref = sweep_df[sweep_df["case"] == f"eps2={eps2_values[0] * 1e3:g} mm"]
+    dev = {}
+    for e in eps2_values[1:]:
+        other = sweep_df[sweep_df["case"] == f"eps2={e * 1e3:g} mm"]
+        dev[e] = {col: _curve_gap(ref, other, col) for col in ("delta2_max", "delta2_min", "delta2_rms")}
+    band = impact_bands(ref, p.b)["impact"]
+    outside = {}
+    for e in eps2_values:
+        df = sweep_df[sweep_df["case"] == f"eps2={e * 1e3:g} mm"]
+        mask = (df["omega_bar"] < band[0]) | (df["omega_bar"] > band[1])
+        outside[e] = float(df.loc[mask, "delta2_max"].min() - h)
+    loss = contact_loss_eps2(p, harmonics=harmonics)
+    worst_dev = max(max(d["delta2_max"], d["delta2_rms"]) for d in dev.values())
+    worst_min = max(d["delta2_min"] for d in dev.values())
+    big = eps2_values[-1]
+    rows = [
+        verdict(
+            "fig13_departs",
+            "largest difference from eps2 = 1e-5 mm: " + "; ".join(
+                f"{e * 1e3:g} mm: max {d['delta2_max'] * 1e6:.2f} um, RMS {d['delta2_rms'] * 1e6:.2f} um, "
+                f"min {d['delta2_min'] * 1e6:.2f} um" for e, d in dev.items()),
+            holds=bool(worst_dev > 0.01 * h),
+            note=f"'departs' judged as a difference in delta2 max or RMS above 1 % of b/2 "
+            f"({0.01 * h * 1e6:.2f} um). Outside the impact band the gear rests on its flank and eps2 "
+            f"only moves the contact point by about eps2; the visible effect is on delta2_min inside "
+            f"the band ({worst_min / h * 100:.1f} % of b/2)",
+        ),
+        verdict(
+            "fig13_below_b2",
+            f"min over omega_bar outside the band of delta2_max - b/2 at {big * 1e3:g} mm: "
+            f"{outside[big] * 1e6:+.3f} um",
+            holds=bool(outside[big] < 0),
+            note="delta2_max < b/2 outside the band first appears at eps2 = "
+            + ", ".join(f"{r.eps2_m * 1e3:.3g} mm (omega_bar {r.omega_bar:g})" for r in loss.itertuples())
+            + " (bisection, 1 %); the static estimate F_max / (k_g ((n-1)/n)^n) gives "
+            + ", ".join(f"{r.static_estimate_m * 1e3:.3g} mm" for r in loss.itertuples()),
+        ),
+    ]
+    settings = {"harmonics": harmonics, "omega_bar": omega_bar, "eps2_values_m": list(eps2_values),
+                "n": p.n, "b_m": p.b, "impact_band": band,
+                "n_time": sweeps[eps2_values[0]].settings["n_time"]}
+    return Study("fig13", {"sweep": sweep_df, "contact_loss": loss}, claims_frame(rows), settings)
+
+
+REGISTRY.update({"fig07": fig07_model_sweeps, "fig13": fig13_eps2_effect})

@@ -102,7 +102,8 @@ class MechanicalSystem(Protocol):
         Reference circular frequency [rad/s]; ``omega = omega_bar * omega_ref``.
     dof_names : tuple of str
 
-    Optional attributes a solver uses when present: ``nonlinear_dofs`` (the
+    Optional members a solver uses when present: ``nonlinear_force_and_jacobian(x)``
+    (both at once, for speed), ``nonlinear_dofs`` (the
     DOFs on which f_nl acts and depends; default all), ``x_scale`` (a
     characteristic size per DOF, for scaling the unknowns; default 1) and
     ``x_ref`` (a static reference state at which the linearised guess is
@@ -314,6 +315,16 @@ class Driveline:
         J = np.zeros((3, 3) + x.shape[1:])
         J[1, 1] = self.params.k_g * self.backlash.delta_prime(x[1])
         return J
+
+    def nonlinear_force_and_jacobian(self, x: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """(:meth:`nonlinear_force`, :meth:`nonlinear_jacobian`) in one evaluation of the backlash."""
+        x = _check_x(x, 3)
+        d, dp = self.backlash.delta_and_prime(x[1])
+        f = np.zeros_like(x)
+        f[1] = self.params.k_g * d
+        J = np.zeros((3, 3) + x.shape[1:])
+        J[1, 1] = self.params.k_g * dp
+        return f, J
 
     # -- linear analysis ------------------------------------------------------
     def linear_stiffness(self, engaged: bool = True) -> NDArray[np.float64]:

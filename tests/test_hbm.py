@@ -131,7 +131,7 @@ def test_driveline_sweep_converges_everywhere_with_small_residual(p):
     sw = hbm.sweep(sys_, (0.5, 1.5), harmonics=6, stability=False)
     assert sw.success, sw.message
     df = sw.to_frame()
-    assert list(df.columns) == hbm.FRAME_COLUMNS
+    assert list(df.columns) == hbm.FRAME_COLUMNS + ["segment"]
     assert (df["residual"] <= sw.settings["tol"]).all()
     assert df["converged"].all()
     assert df["omega_bar"].iloc[0] == 0.5 and df["omega_bar"].iloc[-1] == 1.5

@@ -207,3 +207,12 @@ def test_non_finite_input_raises(m, bad):
 def test_exact_backlash_invalid_b():
     with pytest.raises(ValueError, match="b must be > 0"):
         dl.ExactBacklash(b=-1.0)
+
+
+@pytest.mark.parametrize("m", models(), ids=lambda m: repr(m))
+def test_delta_and_prime_is_delta_and_delta_prime(m):
+    rho = np.concatenate([np.linspace(-2 * B, 2 * B, 4001),
+                          np.linspace(H - 3e-7, H + 3e-7, 2001)])
+    d, dp = m.delta_and_prime(rho)
+    np.testing.assert_allclose(d, m.delta(rho), rtol=1e-14, atol=1e-24)
+    np.testing.assert_allclose(dp, m.delta_prime(rho), rtol=1e-12, atol=1e-15)
