@@ -9,7 +9,7 @@ from ._paths import REPO_ROOT, results_path
 from .params import DrivelineParams, load_paper_table
 from .smoothing import ExactBacklash, ModelI, ModelII, ModelIII, SmoothingModel
 from . import claims, studies
-from . import continuation, hbm, spectra
+from . import continuation, hbm, ns, spectra
 from .system import (
     ClearanceOscillator,
     Driveline,

@@ -32,6 +32,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels as _k
+
 __all__ = [
     "SmoothingModel",
     "ExactBacklash",
@@ -61,50 +63,60 @@ def _check_positive(name: str, value: float) -> None:
         raise ValueError(f"{name} must be > 0, got {value!r}")
 
 
-def _sech2(y: NDArray[np.float64]) -> NDArray[np.float64]:
-    """sech^2(y) without overflow: 4 e^{-2|y|} / (1 + e^{-2|y|})^2."""
-    e = np.exp(-2.0 * np.abs(y))
-    return 4.0 * e / (1.0 + e) ** 2
-
-
 def step_tanh(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
     """Smoothed unit step U1(x) = (tanh(sigma x) + 1)/2 of Eq. (6a)."""
-    return 0.5 * (np.tanh(sigma * np.asarray(x, dtype=float)) + 1.0)
+    return _k.evaluate_step(_k.STEP_TANH, sigma, x)[0]
 
 
 def step_tanh_prime(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
     """dU1/dx = (sigma/2) sech^2(sigma x)."""
-    return 0.5 * sigma * _sech2(sigma * np.asarray(x, dtype=float))
+    return _k.evaluate_step(_k.STEP_TANH, sigma, x)[1]
 
 
 def step_arctan(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
     """Smoothed unit step U2(x) = ((2/pi) arctan(sigma x) + 1)/2 of Eq. (7a)."""
-    return 0.5 * (2.0 / np.pi * np.arctan(sigma * np.asarray(x, dtype=float)) + 1.0)
+    return _k.evaluate_step(_k.STEP_ARCTAN, sigma, x)[0]
 
 
 def step_arctan_prime(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
     """dU2/dx = sigma / (pi (1 + (sigma x)^2))."""
-    y = sigma * np.asarray(x, dtype=float)
-    return sigma / (np.pi * (1.0 + y * y))
+    return _k.evaluate_step(_k.STEP_ARCTAN, sigma, x)[1]
 
 
 class SmoothingModel(ABC):
-    """Interface of a backlash model: ``delta(rho)`` [m] and ``delta_prime(rho)`` [-]."""
+    """Interface of a backlash model: ``delta(rho)`` [m] and ``delta_prime(rho)`` [-].
+
+    A model is evaluated by its compiled kernel (:mod:`driveline._kernels`):
+    subclasses say which (:attr:`kernel`), and the same kernel serves the
+    vectorised evaluation here and the time integrator's stepping loop.
+    """
 
     b: float
     label: str = ""
 
+    @property
     @abstractmethod
-    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
-        """Mesh deflection delta(rho) [m] for relative displacement rho [m]."""
-
-    @abstractmethod
-    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
-        """Exact derivative d delta / d rho [-]."""
+    def kernel(self) -> tuple[int, NDArray[np.float64]]:
+        """(kind, four parameters) of the compiled kernel that evaluates this model."""
 
     def delta_and_prime(self, rho: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """``(delta(rho), delta_prime(rho))`` in one call (models may share work)."""
-        return self.delta(rho), self.delta_prime(rho)
+        """``(delta(rho), delta_prime(rho))`` in one evaluation."""
+        kind, params = self.kernel
+        return _k.evaluate(kind, params, _finite_array(rho))
+
+    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """Mesh deflection delta(rho) [m] for relative displacement rho [m]."""
+        return self.delta_and_prime(rho)[0]
+
+    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """Exact derivative d delta / d rho [-]."""
+        return self.delta_and_prime(rho)[1]
+
+
+def _params(*values: float) -> NDArray[np.float64]:
+    out = np.zeros(4)
+    out[: len(values)] = values
+    return out
 
 
 @dataclass(frozen=True)
@@ -128,14 +140,9 @@ class ExactBacklash(SmoothingModel):
     def __post_init__(self) -> None:
         _check_positive("b", self.b)
 
-    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
-        r = _finite_array(rho)
-        h = 0.5 * self.b
-        return np.where(r >= h, r - h, np.where(r <= -h, r + h, 0.0))
-
-    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
-        r = _finite_array(rho)
-        return np.where(np.abs(r) >= 0.5 * self.b, 1.0, 0.0)
+    @property
+    def kernel(self) -> tuple[int, NDArray[np.float64]]:
+        return _k.EXACT, _params(0.5 * self.b)
 
 
 class _SwitchedBacklash(SmoothingModel):
@@ -147,39 +154,20 @@ class _SwitchedBacklash(SmoothingModel):
 
     b: float
     sigma: float
+    _kind: int = -1
 
     def __post_init__(self) -> None:
         _check_positive("b", self.b)
         _check_positive("sigma", self.sigma)
 
-    @abstractmethod
-    def step(self, x: ArrayLike) -> NDArray[np.float64]:
-        """The smoothed unit step U(x)."""
-
-    @abstractmethod
-    def step_prime(self, x: ArrayLike) -> NDArray[np.float64]:
-        """dU/dx."""
-
-    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
-        r = _finite_array(rho)
-        t1 = r - 0.5 * self.b
-        t2 = r + 0.5 * self.b
-        return t2 + t1 * self.step(t1) - t2 * self.step(t2)
-
-    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
-        r = _finite_array(rho)
-        t1 = r - 0.5 * self.b
-        t2 = r + 0.5 * self.b
-        return (
-            1.0
-            + self.step(t1) + t1 * self.step_prime(t1)
-            - self.step(t2) - t2 * self.step_prime(t2)
-        )
+    @property
+    def kernel(self) -> tuple[int, NDArray[np.float64]]:
+        return self._kind, _params(0.5 * self.b, self.sigma)
 
 
 @dataclass(frozen=True)
 class ModelI(_SwitchedBacklash):
-    """Model I of Eq. (6): tanh switches.
+    """Model I of Eq. (6): tanh switches U1(x) = (tanh(sigma x) + 1)/2.
 
     Parameters
     ----------
@@ -192,17 +180,12 @@ class ModelI(_SwitchedBacklash):
     b: float
     sigma: float
     label = "Model I (tanh)"
-
-    def step(self, x: ArrayLike) -> NDArray[np.float64]:
-        return step_tanh(x, self.sigma)
-
-    def step_prime(self, x: ArrayLike) -> NDArray[np.float64]:
-        return step_tanh_prime(x, self.sigma)
+    _kind = _k.TANH
 
 
 @dataclass(frozen=True)
 class ModelII(_SwitchedBacklash):
-    """Model II of Eq. (7): arctan switches.
+    """Model II of Eq. (7): arctan switches U2(x) = ((2/pi) arctan(sigma x) + 1)/2.
 
     Parameters
     ----------
@@ -215,12 +198,7 @@ class ModelII(_SwitchedBacklash):
     b: float
     sigma: float
     label = "Model II (arctan)"
-
-    def step(self, x: ArrayLike) -> NDArray[np.float64]:
-        return step_arctan(x, self.sigma)
-
-    def step_prime(self, x: ArrayLike) -> NDArray[np.float64]:
-        return step_arctan_prime(x, self.sigma)
+    _kind = _k.ARCTAN
 
 
 @dataclass(frozen=True)
@@ -301,41 +279,28 @@ class ModelIII(SmoothingModel):
         with np.errstate(over="ignore"):
             return float(np.exp(math.log(self.eps2) - self.n * math.log(self.n * self.eps2)))
 
-    # -- the polynomial pieces ----------------------------------------------
-    def _poly(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """alpha x^n, evaluated as eps2 (x / (n eps2))^n."""
-        return self.eps2 * (x / (self.n * self.eps2)) ** self.n
+    # -- the two forms ----------------------------------------------------------
+    @property
+    def kernel(self) -> tuple[int, NDArray[np.float64]]:
+        if self.sigma is None:
+            return _k.POLY, _params(0.5 * self.b, self.eps2, self.n)
+        return _k.POLY_SWITCHED, _params(0.5 * self.b, self.eps2, self.n, self.sigma)
 
-    def _poly_prime(self, x: NDArray[np.float64]) -> NDArray[np.float64]:
-        """n alpha x^(n-1) = (x / (n eps2))^(n-1)."""
-        return (x / (self.n * self.eps2)) ** (self.n - 1)
-
-    # -- Eq. (8): piecewise ---------------------------------------------------
     def delta_piecewise(self, rho: ArrayLike) -> NDArray[np.float64]:
         """delta(rho) [m] from the piecewise definition, Eq. (8a)."""
-        r = _finite_array(rho)
-        a = np.abs(r)
-        inner = np.clip(a - self.B1, 0.0, self.n * self.eps2)
-        g = np.where(a >= self.B2, a - 0.5 * self.b, self._poly(inner))
-        return np.sign(r) * g
+        return _k.evaluate(_k.POLY, _params(0.5 * self.b, self.eps2, self.n), _finite_array(rho))[0]
 
     def delta_prime_piecewise(self, rho: ArrayLike) -> NDArray[np.float64]:
         """d delta / d rho [-] from Eq. (8a)."""
-        r = _finite_array(rho)
-        a = np.abs(r)
-        inner = np.clip(a - self.B1, 0.0, self.n * self.eps2)
-        return np.where(a >= self.B2, 1.0, self._poly_prime(inner))
+        return _k.evaluate(_k.POLY, _params(0.5 * self.b, self.eps2, self.n), _finite_array(rho))[1]
 
-    def _piecewise_both(self, rho: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        r = _finite_array(rho)
-        a = np.abs(r)
-        s = np.clip(a - self.B1, 0.0, self.n * self.eps2) / (self.n * self.eps2)
-        contact = a >= self.B2
-        sp = s ** (self.n - 1)
-        g = np.where(contact, a - 0.5 * self.b, self.eps2 * sp * s)
-        return np.sign(r) * g, np.where(contact, 1.0, sp)
+    def _switched(self, rho: ArrayLike, sigma: float | None):
+        if sigma is None:
+            sigma = self.sigma if self.sigma is not None else 1e10
+        _check_positive("sigma", sigma)
+        return _k.evaluate(_k.POLY_SWITCHED, _params(0.5 * self.b, self.eps2, self.n, float(sigma)),
+                           _finite_array(rho))
 
-    # -- Eq. (9c): tanh switches ----------------------------------------------
     def delta_switched(self, rho: ArrayLike, sigma: float | None = None) -> NDArray[np.float64]:
         """delta(rho) [m] from Eq. (9c), the pieces joined by tanh switches.
 
@@ -346,60 +311,8 @@ class ModelIII(SmoothingModel):
         sigma : float, optional
             Switch steepness [1/m]; default ``self.sigma``, else 1e10.
         """
-        s = self._sigma_for_switches(sigma)
-        r = _finite_array(rho)
-        tr1, tr2 = r - 0.5 * self.b, r + 0.5 * self.b
-        tp1, tp2 = r - self.B1, r - self.B2
-        tn1, tn2 = r + self.B1, r + self.B2
-        Up1, Up2 = step_tanh(tp1, s), step_tanh(tp2, s)
-        Un1, Un2 = step_tanh(tn1, s), step_tanh(tn2, s)
-        wn = Un2 - Un1  # weight of the left polynomial, nonzero near [-B2, -B1)
-        wp = Up1 - Up2  # weight of the right polynomial, nonzero near [B1, B2)
-        left = np.where(wn != 0.0, self._poly(np.where(wn != 0.0, tn1, 0.0)) * wn, 0.0)
-        right = np.where(wp != 0.0, self._poly(np.where(wp != 0.0, tp1, 0.0)) * wp, 0.0)
-        return tr2 + (tr1 * Up2 - tr2 * Un2) - left + right
+        return self._switched(rho, sigma)[0]
 
-    def delta_prime_switched(
-        self, rho: ArrayLike, sigma: float | None = None
-    ) -> NDArray[np.float64]:
+    def delta_prime_switched(self, rho: ArrayLike, sigma: float | None = None) -> NDArray[np.float64]:
         """Exact derivative of :meth:`delta_switched` [-]."""
-        s = self._sigma_for_switches(sigma)
-        r = _finite_array(rho)
-        tr1, tr2 = r - 0.5 * self.b, r + 0.5 * self.b
-        tp1, tp2 = r - self.B1, r - self.B2
-        tn1, tn2 = r + self.B1, r + self.B2
-        Up1, Up2 = step_tanh(tp1, s), step_tanh(tp2, s)
-        Un1, Un2 = step_tanh(tn1, s), step_tanh(tn2, s)
-        dUp1, dUp2 = step_tanh_prime(tp1, s), step_tanh_prime(tp2, s)
-        dUn1, dUn2 = step_tanh_prime(tn1, s), step_tanh_prime(tn2, s)
-        wn, dwn = Un2 - Un1, dUn2 - dUn1
-        wp, dwp = Up1 - Up2, dUp1 - dUp2
-        act_n = (wn != 0.0) | (dwn != 0.0)
-        act_p = (wp != 0.0) | (dwp != 0.0)
-        xn = np.where(act_n, tn1, 0.0)
-        xp = np.where(act_p, tp1, 0.0)
-        left = np.where(act_n, self._poly_prime(xn) * wn + self._poly(xn) * dwn, 0.0)
-        right = np.where(act_p, self._poly_prime(xp) * wp + self._poly(xp) * dwp, 0.0)
-        return 1.0 + (Up2 + tr1 * dUp2) - (Un2 + tr2 * dUn2) - left + right
-
-    def _sigma_for_switches(self, sigma: float | None) -> float:
-        if sigma is None:
-            sigma = self.sigma if self.sigma is not None else 1e10
-        _check_positive("sigma", sigma)
-        return float(sigma)
-
-    # -- the interface ----------------------------------------------------------
-    def delta(self, rho: ArrayLike) -> NDArray[np.float64]:
-        if self.sigma is None:
-            return self.delta_piecewise(rho)
-        return self.delta_switched(rho)
-
-    def delta_prime(self, rho: ArrayLike) -> NDArray[np.float64]:
-        if self.sigma is None:
-            return self.delta_prime_piecewise(rho)
-        return self.delta_prime_switched(rho)
-
-    def delta_and_prime(self, rho: ArrayLike) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        if self.sigma is None:
-            return self._piecewise_both(rho)
-        return self.delta_switched(rho), self.delta_prime_switched(rho)
+        return self._switched(rho, sigma)[1]

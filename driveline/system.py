@@ -30,6 +30,7 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
+from . import _kernels
 from .params import DrivelineParams
 from .smoothing import SmoothingModel
 
@@ -102,8 +103,10 @@ class MechanicalSystem(Protocol):
         Reference circular frequency [rad/s]; ``omega = omega_bar * omega_ref``.
     dof_names : tuple of str
 
-    Optional members a solver uses when present: ``nonlinear_force_and_jacobian(x)``
-    (both at once, for speed), ``nonlinear_dofs`` (the
+    Optional members a solver uses when present: ``scalar_nonlinearity``
+    (the nonlinear force as ``stiffness * g(x[dof])`` with ``g`` a compiled
+    kernel of :mod:`driveline._kernels`; the time integrator needs it),
+    ``nonlinear_force_and_jacobian(x)`` (both at once, for speed), ``nonlinear_dofs`` (the
     DOFs on which f_nl acts and depends; default all), ``x_scale`` (a
     characteristic size per DOF, for scaling the unknowns; default 1) and
     ``x_ref`` (a static reference state at which the linearised guess is
@@ -326,6 +329,16 @@ class Driveline:
         J[1, 1] = self.params.k_g * dp
         return f, J
 
+    @property
+    def scalar_nonlinearity(self) -> tuple[int, float, int, NDArray[np.float64]]:
+        """(dof, stiffness, kernel kind, kernel parameters): f_nl[dof] = k_g delta(x[dof]).
+
+        The compiled time integrator (:mod:`driveline.ns`) evaluates the mesh
+        force through this, with the same kernel as :meth:`mesh_force`.
+        """
+        kind, params = self.backlash.kernel
+        return 1, self.params.k_g, kind, params
+
     # -- linear analysis ------------------------------------------------------
     def linear_stiffness(self, engaged: bool = True) -> NDArray[np.float64]:
         """Reduced stiffness with the mesh engaged (k_g on delta2) or free."""
@@ -438,6 +451,12 @@ class ClearanceOscillator:
         if not self.omega_ref > 0:
             raise ValueError(f"omega_ref must be > 0, got {omega_ref!r}")
 
+    @property
+    def scalar_nonlinearity(self) -> tuple[int, float, int, NDArray[np.float64]]:
+        """(dof, stiffness, kernel kind, kernel parameters) of f_nl = k delta(x)."""
+        kind, params = self.backlash.kernel
+        return 0, self.k, kind, params
+
     def nonlinear_force(self, x: ArrayLike) -> NDArray[np.float64]:
         x = _check_x(x, 1)
         return self.k * self.backlash.delta(x)
@@ -487,6 +506,11 @@ class LinearSystem:
         self.nonlinear_dofs: tuple[int, ...] = ()
         self.excitation = excitation
         self.omega_ref = float(omega_ref)
+
+    @property
+    def scalar_nonlinearity(self) -> tuple[int, float, int, NDArray[np.float64]]:
+        """No nonlinear force."""
+        return 0, 0.0, _kernels.NONE, np.zeros(4)
 
     def nonlinear_force(self, x: ArrayLike) -> NDArray[np.float64]:
         return np.zeros_like(_check_x(x, self.ndof))
@@ -545,6 +569,11 @@ class DuffingOscillator:
         self.M, self.C, self.K = np.array([[m]]), np.array([[c]]), np.array([[k]])
         self.excitation = Excitation(mean=np.zeros(1), harmonics={1: np.array([F + 0j])})
         self.omega_ref = float(np.sqrt(k / m))
+
+    @property
+    def scalar_nonlinearity(self) -> tuple[int, float, int, NDArray[np.float64]]:
+        """(dof, stiffness, kernel kind, kernel parameters) of f_nl = gamma x^3."""
+        return 0, self.gamma, _kernels.CUBIC, np.zeros(4)
 
     def nonlinear_force(self, x: ArrayLike) -> NDArray[np.float64]:
         x = _check_x(x, 1)

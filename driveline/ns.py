@@ -1,0 +1,622 @@
+"""Numerical simulation: time integration to the periodic steady state.
+
+The reduced equations ``M x'' + C x' + K x + f_nl(x) = f(t)`` are integrated
+with the classical fourth-order Runge-Kutta scheme at a fixed step, compiled
+by numba; the nonlinear force is the system's ``scalar_nonlinearity``
+(stiffness times one of the compiled backlash kernels of
+:mod:`driveline._kernels`, the same code the harmonic balance evaluates). The
+step is a fixed fraction of the period of the stiffest mode (the 4.2 kHz
+contact mode of the unloaded gear), ``points_per_mode`` steps per period of
+that mode, rounded so that a whole number of steps spans the excitation
+period: the samples fall exactly on the period, as the spectra need.
+
+The steady state is reached in one of two ways, both judged by the same
+criterion, the change of the state over one excitation period (a Poincare
+section), scaled per coordinate, below ``rtol``:
+
+``method="periods"``
+    integrate whole periods until the criterion holds (or ``max_periods``);
+``method="shooting"`` (default)
+    Newton's method on the Poincare map, with the exact derivative of the
+    discrete map (the tangent of the Runge-Kutta steps); the orbit found is
+    accepted only if its Floquet multipliers show it stable (an attractor,
+    the state plain integration would reach) and only after one more plain
+    period meets the criterion. Otherwise the solver falls back to
+    ``"periods"``. This reaches the same steady state in a few periods'
+    work instead of hundreds (the 11.7 Hz mode is damped at 1.2 %).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable
+
+import numpy as np
+import pandas as pd
+import scipy.linalg as sla
+from numba import njit
+from numpy.typing import NDArray
+
+from . import _kernels, spectra
+from .system import MechanicalSystem
+
+__all__ = ["NSResult", "NSSweep", "steady_state", "sweep", "integrate", "default_steps"]
+
+
+# --------------------------------------------------------------------------
+# the compiled stepping kernel
+# --------------------------------------------------------------------------
+@njit(cache=True)
+def _accel(x, v, t, Minv, C, K, f0, fc, fs, kh, omega, dof, ks, kind, kp, a):
+    n = x.size
+    rhs = np.empty(n)
+    for i in range(n):
+        s = f0[i]
+        for j in range(kh.size):
+            arg = kh[j] * omega * t
+            s += fc[j, i] * math.cos(arg) + fs[j, i] * math.sin(arg)
+        for j in range(n):
+            s -= C[i, j] * v[j] + K[i, j] * x[j]
+        rhs[i] = s
+    g, dg = _kernels.backlash(kind, x[dof], kp[0], kp[1], kp[2], kp[3])
+    rhs[dof] -= ks * g
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += Minv[i, j] * rhs[j]
+        a[i] = s
+    return ks * dg
+
+
+@njit(cache=True)
+def _tangent_apply(Z, kx, Minv, C, K, dof, out):
+    """out = A Z, A = [[0, I], [-Minv (K + kx e e^T), -Minv C]] (e: the nonlinear DOF)."""
+    n = Minv.shape[0]
+    tmp = np.empty(n)
+    for c in range(Z.shape[1]):
+        for i in range(n):
+            out[i, c] = Z[n + i, c]
+        for k in range(n):
+            s = 0.0
+            for j in range(n):
+                s += K[k, j] * Z[j, c] + C[k, j] * Z[n + j, c]
+            if k == dof:
+                s += kx * Z[dof, c]
+            tmp[k] = s
+        for i in range(n):
+            s = 0.0
+            for k in range(n):
+                s -= Minv[i, k] * tmp[k]
+            out[n + i, c] = s
+
+
+@njit(cache=True)
+def _run(y0, t0, h, nsteps, Minv, C, K, f0, fc, fs, kh, omega, dof, ks, kind, kp,
+         record, tangent, Y, Phi):
+    """RK4 from state y0 at t0 over nsteps of size h.
+
+    record: store the state at the start of every step in Y[:, i] (and the end in Y[:, nsteps]).
+    tangent: propagate Phi (2n x 2n, start from identity) with the exact derivative of the steps.
+    Returns the final state (and fills Y, Phi); stops early if the state is not finite.
+    """
+    n = Minv.shape[0]
+    y = y0.copy()
+    a1 = np.empty(n)
+    a2 = np.empty(n)
+    a3 = np.empty(n)
+    a4 = np.empty(n)
+    xs = np.empty(n)
+    vs = np.empty(n)
+    m = 2 * n
+    if tangent:
+        for i in range(m):
+            for j in range(m):
+                Phi[i, j] = 1.0 if i == j else 0.0
+    D1 = np.empty((m, m))
+    D2 = np.empty((m, m))
+    D3 = np.empty((m, m))
+    D4 = np.empty((m, m))
+    Zs = np.empty((m, m))
+    for step in range(nsteps):
+        t = t0 + step * h
+        if record:
+            for i in range(m):
+                Y[i, step] = y[i]
+        x = y[:n]
+        v = y[n:]
+        kx1 = _accel(x, v, t, Minv, C, K, f0, fc, fs, kh, omega, dof, ks, kind, kp, a1)
+        for i in range(n):
+            xs[i] = x[i] + 0.5 * h * v[i]
+            vs[i] = v[i] + 0.5 * h * a1[i]
+        v2 = vs.copy()
+        kx2 = _accel(xs, vs, t + 0.5 * h, Minv, C, K, f0, fc, fs, kh, omega, dof, ks, kind, kp, a2)
+        for i in range(n):
+            xs[i] = x[i] + 0.5 * h * v2[i]
+            vs[i] = v[i] + 0.5 * h * a2[i]
+        v3 = vs.copy()
+        kx3 = _accel(xs, vs, t + 0.5 * h, Minv, C, K, f0, fc, fs, kh, omega, dof, ks, kind, kp, a3)
+        for i in range(n):
+            xs[i] = x[i] + h * v3[i]
+            vs[i] = v[i] + h * a3[i]
+        v4 = vs.copy()
+        kx4 = _accel(xs, vs, t + h, Minv, C, K, f0, fc, fs, kh, omega, dof, ks, kind, kp, a4)
+        if tangent:
+            _tangent_apply(Phi, kx1, Minv, C, K, dof, D1)
+            for i in range(m):
+                for j in range(m):
+                    Zs[i, j] = Phi[i, j] + 0.5 * h * D1[i, j]
+            _tangent_apply(Zs, kx2, Minv, C, K, dof, D2)
+            for i in range(m):
+                for j in range(m):
+                    Zs[i, j] = Phi[i, j] + 0.5 * h * D2[i, j]
+            _tangent_apply(Zs, kx3, Minv, C, K, dof, D3)
+            for i in range(m):
+                for j in range(m):
+                    Zs[i, j] = Phi[i, j] + h * D3[i, j]
+            _tangent_apply(Zs, kx4, Minv, C, K, dof, D4)
+            for i in range(m):
+                for j in range(m):
+                    Phi[i, j] += h / 6.0 * (D1[i, j] + 2.0 * D2[i, j] + 2.0 * D3[i, j] + D4[i, j])
+        ok = True
+        for i in range(n):
+            y[i] = x[i] + h / 6.0 * (v[i] + 2.0 * v2[i] + 2.0 * v3[i] + v4[i])
+            y[n + i] = v[i] + h / 6.0 * (a1[i] + 2.0 * a2[i] + 2.0 * a3[i] + a4[i])
+            if not (math.isfinite(y[i]) and math.isfinite(y[n + i])):
+                ok = False
+        if not ok:
+            return y
+    if record:
+        for i in range(m):
+            Y[i, nsteps] = y[i]
+    return y
+
+
+# --------------------------------------------------------------------------
+# the system, prepared for the kernel
+# --------------------------------------------------------------------------
+class _Prepared:
+    """The arrays the kernel needs, from a system of the protocol."""
+
+    def __init__(self, system: MechanicalSystem) -> None:
+        if not isinstance(system, MechanicalSystem):
+            raise ValueError(
+                "system must implement the system protocol, e.g. dl.Driveline(p, backlash)"
+            )
+        spec = getattr(system, "scalar_nonlinearity", None)
+        if spec is None:
+            raise ValueError(
+                "the time integrator needs system.scalar_nonlinearity = (dof, stiffness, kernel "
+                "kind, kernel parameters); the systems of driveline.system provide it"
+            )
+        self.system = system
+        self.dof, self.ks, self.kind, kp = spec
+        self.kp = np.asarray(kp, dtype=float)
+        self.M = np.asarray(system.M, dtype=float)
+        self.Minv = np.linalg.inv(self.M)
+        self.C = np.ascontiguousarray(system.C, dtype=float)
+        self.K = np.ascontiguousarray(system.K, dtype=float)
+        self.n = self.M.shape[0]
+        ex = system.excitation
+        ks = sorted(ex.harmonics)
+        self.kh = np.array(ks, dtype=float) if ks else np.zeros(0)
+        self.f0 = np.asarray(ex.mean, dtype=float)
+        self.fc = np.array([ex.harmonics[k].real for k in ks]).reshape(len(ks), self.n)
+        self.fs = np.array([-ex.harmonics[k].imag for k in ks]).reshape(len(ks), self.n)
+        xs = getattr(system, "x_scale", None)
+        self.x_scale = np.ones(self.n) if xs is None else np.asarray(xs, dtype=float)
+        # the stiffest mode, with the nonlinear stiffness fully engaged
+        Kc = self.K.copy()
+        Kc[self.dof, self.dof] += abs(self.ks)
+        w2 = sla.eigh(Kc, self.M, eigvals_only=True) if np.allclose(self.M, self.M.T) else np.abs(
+            np.linalg.eigvals(self.Minv @ Kc))
+        self.f_max = float(np.sqrt(max(np.max(w2), 0.0)) / (2 * np.pi))
+
+    def run(self, y0, t0, h, nsteps, omega, record=False, tangent=False):
+        m = 2 * self.n
+        Y = np.empty((m, nsteps + 1)) if record else np.empty((m, 1))
+        Phi = np.empty((m, m))
+        y = _run(np.asarray(y0, dtype=float), float(t0), float(h), int(nsteps), self.Minv, self.C,
+                 self.K, self.f0, self.fc, self.fs, self.kh, float(omega), int(self.dof),
+                 float(self.ks), int(self.kind), self.kp, record, tangent, Y, Phi)
+        return y, (Y if record else None), (Phi if tangent else None)
+
+
+def default_steps(system: MechanicalSystem, omega_bar: float, points_per_mode: int = 48,
+                  multiple: int = 8) -> int:
+    """Steps per excitation period: ``points_per_mode`` per period of the stiffest mode."""
+    prep = system if isinstance(system, _Prepared) else _Prepared(system)
+    T = 2 * math.pi / (omega_bar * prep.system.omega_ref)
+    n = max(int(math.ceil(T * prep.f_max * points_per_mode)), 64)
+    return int(math.ceil(n / multiple) * multiple)
+
+
+def integrate(system: MechanicalSystem, y0: NDArray, t_span: tuple[float, float], omega_bar: float,
+              steps: int) -> tuple[NDArray, NDArray]:
+    """Plain fixed-step integration (for tests and references): times and states (2n, steps+1)."""
+    prep = _Prepared(system)
+    t0, t1 = t_span
+    h = (t1 - t0) / steps
+    _, Y, _ = prep.run(y0, t0, h, steps, omega_bar * system.omega_ref, record=True)
+    return t0 + h * np.arange(steps + 1), Y
+
+
+# --------------------------------------------------------------------------
+# results
+# --------------------------------------------------------------------------
+@dataclass
+class NSResult:
+    """Periodic steady state by time integration (scipy-style result).
+
+    Attributes
+    ----------
+    t : ndarray, shape (nu * steps,)
+        Times of the returned periods [s] (the last nu periods; endpoint excluded).
+    y : ndarray, shape (2 ndof, nu * steps)
+        States (displacements then velocities) at those times.
+    omega_bar : float
+    success : bool
+    status : int
+        0 converged; 1 maximum number of periods reached; 2 non-finite state.
+    message : str
+    periods : int
+        Excitation periods integrated (shooting iterations count one period each).
+    poincare_residual : float
+        Scaled change of the state over the last period.
+    steps_per_period : int
+    method : str
+        ``"shooting"`` or ``"periods"``: how the steady state was reached.
+    floquet_multipliers : ndarray or None
+        Eigenvalues of the discrete monodromy matrix (shooting only).
+    elapsed : float
+        Wall time [s].
+    """
+
+    system: Any = field(repr=False)
+    t: NDArray[np.float64] = field(repr=False)
+    y: NDArray[np.float64] = field(repr=False)
+    omega_bar: float
+    success: bool
+    status: int
+    message: str
+    periods: int
+    poincare_residual: float
+    steps_per_period: int
+    nu: int = 1
+    method: str = "periods"
+    floquet_multipliers: NDArray[np.complex128] | None = None
+    elapsed: float = 0.0
+
+    @property
+    def omega(self) -> float:
+        return self.omega_bar * self.system.omega_ref
+
+    @property
+    def period(self) -> float:
+        return 2 * math.pi * self.nu / self.omega
+
+    @property
+    def stable(self) -> bool | None:
+        if self.floquet_multipliers is None:
+            return None
+        return bool(np.all(np.abs(self.floquet_multipliers) < 1.0))
+
+    def time_history(self) -> pd.DataFrame:
+        """The returned periods: ``t`` [s], each DOF, and ``F_gu`` [N] for the driveline."""
+        n = self.system.ndof
+        data = {"t": self.t}
+        for name, row in zip(self.system.dof_names, self.y[:n]):
+            data[name] = row
+        if hasattr(self.system, "mesh_force"):
+            data["F_gu"] = self.system.mesh_force(self.y[1])
+        return pd.DataFrame(data)
+
+    def refined_extremes(self, dof: int) -> tuple[float, float]:
+        """Min and max of a DOF, refined between steps by cubic Hermite interpolation."""
+        n = self.system.ndof
+        x, v = self.y[dof], self.y[n + dof]
+        h = self.t[1] - self.t[0]
+        out = []
+        for sign in (-1.0, 1.0):
+            best = float(np.max(sign * x))
+            idx = np.nonzero((sign * v[:-1] > 0) & (sign * v[1:] <= 0))[0]
+            for i in idx:
+                x0, x1, v0, v1 = x[i], x[i + 1], v[i] * h, v[i + 1] * h
+                # Hermite cubic p(s), s in [0, 1]; p'(s) = 0 where the velocity changes sign
+                a = 6 * x0 + 3 * v0 - 6 * x1 + 3 * v1
+                b = -6 * x0 - 4 * v0 + 6 * x1 - 2 * v1
+                c = v0
+                roots = np.roots([a, b, c]) if abs(a) > 1e-300 else np.array([-c / b]) if b else []
+                for s in np.real(roots[np.isreal(roots)]) if len(roots) else []:
+                    if 0 <= s <= 1:
+                        p = ((2 * s**3 - 3 * s**2 + 1) * x0 + (s**3 - 2 * s**2 + s) * v0
+                             + (-2 * s**3 + 3 * s**2) * x1 + (s**3 - s**2) * v1)
+                        best = max(best, sign * p)
+            out.append(sign * best)
+        return out[0], out[1]
+
+    def stats(self) -> dict[str, Any]:
+        """Sweep-table columns (see :func:`driveline.spectra.period_stats`), extremes refined."""
+        sys_ = self.system
+        b = getattr(getattr(sys_, "params", None), "b", None)
+        if b is None:
+            raise ValueError("stats() needs a driveline-like system with delta2 and a backlash b")
+        th = self.time_history()
+        out = spectra.period_stats(th["delta1"], th["delta2"], th["F_gu"], b)
+        d1min, d1max = self.refined_extremes(0)
+        d2min, d2max = self.refined_extremes(1)
+        out.update(delta1_min=d1min, delta1_max=d1max, delta2_min=d2min, delta2_max=d2max)
+        out["force_max"] = float(sys_.mesh_force(d2max))
+        out["force_min"] = float(sys_.mesh_force(d2min))
+        out["regime"] = spectra.classify_regime(d2min, d2max, b)
+        return out
+
+    def row(self) -> dict[str, Any]:
+        """One row of a sweep table (``iterations``: periods integrated)."""
+        row = {"omega_bar": self.omega_bar}
+        if self.success:
+            row.update(self.stats())
+        row.update(converged=self.success, stable=self.stable, iterations=self.periods,
+                   residual=self.poincare_residual)
+        return row
+
+    def harmonics(self, column: str, n_harmonics: int) -> tuple[NDArray, NDArray]:
+        """Amplitude and phase of the harmonics of one period of ``column`` (e.g. ``"delta2"``)."""
+        th = self.time_history()
+        steps = self.steps_per_period * self.nu
+        return spectra.harmonics_of_samples(th[column].to_numpy()[:steps], n_harmonics)
+
+
+def _scaled_norm(r: NDArray, prep: _Prepared, omega: float) -> float:
+    n = prep.n
+    scale = np.concatenate([prep.x_scale, prep.x_scale * omega])
+    return float(np.max(np.abs(r) / scale))
+
+
+def _initial_state(system: MechanicalSystem, omega_bar: float) -> NDArray:
+    """The periodic solution of the linearised engaged system, at t = 0."""
+    from .hbm import HarmonicBalance
+
+    hb = HarmonicBalance(system, max(1, system.excitation.max_harmonic), n_time=64)
+    z = hb.linear_guess(omega_bar).reshape(hb.ndof, hb.nc)
+    x0 = z[:, 0] + z[:, 1::2].sum(axis=1)
+    k = np.arange(1, hb.N + 1)
+    v0 = (z[:, 2::2] * k).sum(axis=1) * hb.Omega(omega_bar)
+    return np.concatenate([x0, v0])
+
+
+def _check_positive_int(name: str, value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be a positive integer, got {value!r}")
+    return int(value)
+
+
+def steady_state(
+    system: MechanicalSystem,
+    omega_bar: float,
+    y0: NDArray | None = None,
+    steps_per_period: int | None = None,
+    points_per_mode: int = 48,
+    rtol: float = 1e-7,
+    max_periods: int = 3000,
+    method: str = "shooting",
+    max_shooting: int = 12,
+    nu: int = 1,
+) -> NSResult:
+    """Integrate to the periodic steady state at one frequency.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        Must provide ``scalar_nonlinearity`` (the systems of driveline.system do).
+    omega_bar : float
+        Normalised excitation frequency (> 0).
+    y0 : ndarray, optional
+        Start state ``(x, v)`` at t = 0; default the periodic solution of the
+        system linearised with the teeth in contact.
+    steps_per_period : int, optional
+        Fixed RK4 steps per excitation period; default :func:`default_steps`.
+    points_per_mode : int
+        Steps per period of the stiffest mode, for the default step count.
+    rtol : float
+        Tolerance on the change of the scaled state over one period (> 0).
+    max_periods : int
+        Periods before giving up (``success=False``).
+    method : {"shooting", "periods"}
+        See the module docstring.
+    max_shooting : int
+        Newton iterations before shooting falls back to plain periods.
+    nu : int
+        Periods returned (and the period of the sought response, in excitation periods).
+
+    Returns
+    -------
+    NSResult
+        Never raises on non-convergence or divergence: check ``success``.
+    """
+    t_start = time.perf_counter()
+    try:
+        w = float(omega_bar)
+    except (TypeError, ValueError):
+        raise ValueError(f"omega_bar must be a positive number, got {omega_bar!r}") from None
+    if not (math.isfinite(w) and w > 0):
+        raise ValueError(f"omega_bar must be a positive finite number, got {omega_bar!r}")
+    if not (isinstance(rtol, (int, float)) and math.isfinite(rtol) and rtol > 0):
+        raise ValueError(f"rtol must be a positive number, got {rtol!r}")
+    max_periods = _check_positive_int("max_periods", max_periods)
+    nu = _check_positive_int("nu", nu)
+    if method not in ("shooting", "periods"):
+        raise ValueError(f"method must be 'shooting' or 'periods', got {method!r}")
+    prep = _Prepared(system)
+    if steps_per_period is None:
+        steps_per_period = default_steps(prep, w, points_per_mode)
+    steps_per_period = _check_positive_int("steps_per_period", steps_per_period)
+    omega = w * system.omega_ref
+    T = 2 * math.pi * nu / omega
+    N = steps_per_period * nu
+    h = T / N
+    y = _initial_state(system, w) if y0 is None else np.asarray(y0, dtype=float).copy()
+    if y.shape != (2 * prep.n,):
+        raise ValueError(f"y0 must have {2 * prep.n} entries (displacements then velocities), got {y.shape}")
+    periods = 0
+    mult = None
+    used = "periods"
+    y_start = y.copy()
+    if method == "shooting":
+        for _ in range(max_shooting):
+            yT, _, Phi = prep.run(y, 0.0, h, N, omega, tangent=True)
+            periods += nu
+            if not np.all(np.isfinite(yT)):
+                break
+            r = yT - y
+            if _scaled_norm(r, prep, omega) <= rtol:
+                mult = np.linalg.eigvals(Phi)
+                break
+            try:
+                dy = np.linalg.solve(Phi - np.eye(2 * prep.n), -r)
+            except np.linalg.LinAlgError:
+                break
+            y = y + dy
+        if mult is not None and np.all(np.abs(mult) < 1.0):
+            used = "shooting"
+        else:
+            # not an attractor, or no convergence: plain periods from the start state
+            y, mult = y_start.copy(), None
+    # plain periods until the criterion holds on two consecutive periods (the
+    # transient of a lightly damped mode can pass through a small change once);
+    # after shooting this is the verification, normally one or two periods
+    below = 0
+    res = math.inf
+    Y = None
+    while periods < max_periods:
+        yT, Y, _ = prep.run(y, 0.0, h, N, omega, record=True)
+        periods += nu
+        if not np.all(np.isfinite(yT)):
+            return NSResult(system, np.empty(0), np.empty((2 * prep.n, 0)), w, False, 2,
+                            f"the state became non-finite after {periods} periods", periods,
+                            math.nan, steps_per_period, nu, used, None, time.perf_counter() - t_start)
+        res = _scaled_norm(yT - y, prep, omega)
+        y = yT
+        below = below + 1 if res <= rtol else 0
+        if below >= 2 or (used == "shooting" and below >= 1):
+            break
+    ok = res <= rtol
+    if ok:
+        status, msg = 0, f"periodic steady state reached ({used}, {periods} periods)"
+    else:
+        status, msg = 1, (f"no steady state within {max_periods} periods: the state still changes "
+                          f"by {res:.2g} (scaled) over a period, tolerance {rtol:g}")
+        if used == "shooting":
+            used = "shooting, then periods"
+    res_final = res
+    t = h * np.arange(N)
+    return NSResult(system, t, Y[:, :N], w, ok, status, msg, periods, res_final, steps_per_period, nu,
+                    used, mult, time.perf_counter() - t_start)
+
+
+# --------------------------------------------------------------------------
+# sweeps
+# --------------------------------------------------------------------------
+@dataclass
+class NSSweep:
+    """A frequency sweep by time integration.
+
+    Attributes
+    ----------
+    points : list of NSResult
+        One per requested omega_bar, in the order swept.
+    direction : str
+    elapsed : float
+        Wall time [s].
+    """
+
+    points: list[NSResult]
+    direction: str
+    elapsed: float = 0.0
+    settings: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        return all(p.success for p in self.points)
+
+    @property
+    def message(self) -> str:
+        bad = [p.omega_bar for p in self.points if not p.success]
+        return "all points converged" if not bad else f"{len(bad)} points did not converge: {bad}"
+
+    @property
+    def failures(self) -> list[dict[str, Any]]:
+        """The points that did not converge: omega_bar, status, message."""
+        return [{"omega_bar": p.omega_bar, "status": p.status, "message": p.message}
+                for p in self.points if not p.success]
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per converged point, in the order swept; the columns of the HBM
+        sweep table (``stable``: from the shooting multipliers when available;
+        ``iterations``: periods integrated). Failed points are not rows (see
+        :attr:`failures`), so the table never holds NaN in place of a result."""
+        from .hbm import FRAME_COLUMNS
+
+        return pd.DataFrame([p.row() for p in self.points if p.success], columns=FRAME_COLUMNS)
+
+
+def _point(args: tuple) -> NSResult:
+    system, w, kwargs = args
+    return steady_state(system, w, **kwargs)
+
+
+def sweep(
+    system: MechanicalSystem,
+    omega_bar: NDArray | list[float],
+    direction: str = "up",
+    executor: Any = None,
+    progress: Callable[[float], None] | None = None,
+    **kwargs: Any,
+) -> NSSweep:
+    """Steady states over a set of frequencies.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+    omega_bar : array_like
+        The frequencies (positive).
+    direction : {"up", "down", "independent"}
+        ``"up"``/``"down"``: in increasing/decreasing order, each point started
+        from the previous steady state (the physical sweep, which follows one
+        branch through hysteresis). ``"independent"``: each point from the
+        default start, through ``executor`` when given.
+    executor : concurrent.futures.Executor, optional
+        For ``"independent"``: anything with ``map`` (a process pool, a
+        distributed client's executor). Default: in this process.
+    progress : callable, optional
+        Called with omega_bar after each point.
+    **kwargs
+        Passed to :func:`steady_state` (rtol, steps_per_period, method, ...).
+    """
+    t0 = time.perf_counter()
+    w = np.asarray(omega_bar, dtype=float).ravel()
+    if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w <= 0):
+        raise ValueError("omega_bar must be a non-empty array of positive frequencies")
+    if direction not in ("up", "down", "independent"):
+        raise ValueError(f"direction must be 'up', 'down' or 'independent', got {direction!r}")
+    if "y0" in kwargs:
+        raise ValueError("a sweep chooses its own start states; do not pass y0")
+    pts: list[NSResult] = []
+    if direction == "independent":
+        mapper = executor.map if executor is not None else map
+        for r in mapper(_point, [(system, float(x), kwargs) for x in w]):
+            pts.append(r)
+            if progress is not None:
+                progress(r.omega_bar)
+    else:
+        order = np.sort(w) if direction == "up" else np.sort(w)[::-1]
+        y0 = None
+        for x in order:
+            r = steady_state(system, float(x), y0=y0, **kwargs)
+            if r.success:
+                y0 = np.concatenate([r.y[:, 0]])  # the state at t = 0 of the steady period
+            pts.append(r)
+            if progress is not None:
+                progress(float(x))
+    return NSSweep(pts, direction, time.perf_counter() - t0, {"omega_bar": w.tolist(), **kwargs})

@@ -1,0 +1,175 @@
+"""Tests of the time integration to periodic steady state."""
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+
+import driveline as dl
+from driveline import hbm, ns
+
+
+@pytest.fixture(scope="module")
+def p():
+    return dl.DrivelineParams.paper()
+
+
+@pytest.fixture(scope="module")
+def drv(p):
+    return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+
+
+def linear_system():
+    M = np.array([[2.0, 0.1], [0.1, 1.0]])
+    C = np.array([[0.2, -0.1], [-0.1, 0.1]])
+    K = np.array([[3.0, -1.0], [-1.0, 2.0]])
+    ex = dl.Excitation(mean=np.array([1.0, 0.5]),
+                       harmonics={1: np.array([1.0 + 0.5j, 0.0]), 3: np.array([0.0, 0.2j])})
+    return dl.LinearSystem(M, C, K, ex, omega_ref=1.0)
+
+
+def test_linear_system_against_its_analytic_steady_state():
+    lin = linear_system()
+    w = 1.1
+    r = ns.steady_state(lin, w, steps_per_period=2048, rtol=1e-11)
+    assert r.success, r.message
+    X = lin.harmonic_response(w)
+    x = np.real(X[0])[:, None] + sum(np.real(np.outer(X[k], np.exp(1j * k * w * r.t))) for k in (1, 3))
+    np.testing.assert_allclose(r.y[:2], x, rtol=0, atol=1e-9 * np.abs(x).max())
+
+
+def test_rk4_converges_at_fourth_order():
+    duff = dl.DuffingOscillator(gamma=1.0, F=0.3)
+    y0 = np.array([0.2, 0.0])
+    ref = solve_ivp(lambda t, y: [y[1], -duff.c * y[1] - duff.k * y[0] - duff.gamma * y[0] ** 3
+                                  + duff.F * np.cos(1.2 * t)], (0, 10.0), y0, method="DOP853",
+                    rtol=1e-13, atol=1e-14).y[:, -1]
+    errs = []
+    for steps in (100, 200, 400):
+        _, Y = ns.integrate(duff, y0, (0.0, 10.0), 1.2, steps)
+        errs.append(np.abs(Y[:, -1] - ref).max())
+    orders = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+    assert np.all((orders > 3.7) & (orders < 4.3)), orders
+
+
+def test_ns_matches_hbm_where_there_is_no_impact(drv, p):
+    # at omega_bar = 0.6 the teeth stay in contact (beyond B2), the system is
+    # linear there and N = 6 harmonics are exact
+    w = 0.6
+    r = ns.steady_state(drv, w, rtol=1e-11)
+    h = hbm.solve(drv, w, harmonics=6, stability=False)
+    assert r.success and h.success
+    assert r.stats()["regime"] == "no-impact" and r.stats()["delta2_min"] > drv.backlash.B2
+    x_h = h(r.t)
+    for i in range(3):
+        amp = np.ptp(x_h[i])
+        np.testing.assert_allclose(r.y[i], x_h[i], rtol=0, atol=1e-6 * amp)
+
+
+def _reference_period(drv, y0, w):
+    Minv = np.linalg.inv(drv.M)
+
+    def f(t, y):
+        x, v = y[:3], y[3:]
+        a = Minv @ (drv.excitation(t, w) - drv.C @ v - drv.K @ x
+                    - drv.nonlinear_force(x[:, None])[:, 0])
+        return np.concatenate([v, a])
+
+    T = 2 * np.pi / w
+    sol = solve_ivp(f, (0, T), y0, method="DOP853", rtol=1e-11, atol=1e-15, dense_output=True)
+    tt = np.linspace(0, T, 200001)
+    return sol.sol(tt)
+
+
+def test_ns_against_a_tight_solve_ivp_reference_at_an_impacting_point(drv):
+    w_bar = 1.0
+    r = ns.steady_state(drv, w_bar)
+    assert r.success and r.stats()["regime"] == "double-sided"
+    Y = _reference_period(drv, r.y[:, 0], w_bar * drv.omega_ref)
+    F = drv.mesh_force(Y[1])
+    st = r.stats()
+    assert st["force_max"] == pytest.approx(F.max(), rel=5e-3)
+    assert st["force_min"] == pytest.approx(F.min(), rel=5e-3)
+    assert st["delta2_max"] == pytest.approx(Y[1].max(), rel=5e-3)
+    assert st["delta2_min"] == pytest.approx(Y[1].min(), rel=5e-3)
+    # and the period is periodic for the reference too (same steady state)
+    assert np.all(np.abs(Y[:3, -1] - r.y[:3, 0]) < 1e-4 * drv.x_scale)
+
+
+def test_shooting_and_plain_periods_reach_the_same_state(drv):
+    a = ns.steady_state(drv, 0.825, method="shooting")
+    b = ns.steady_state(drv, 0.825, method="periods")
+    assert a.success and b.success and a.method == "shooting" and b.method == "periods"
+    assert a.periods < b.periods
+    assert a.stats()["force_max"] == pytest.approx(b.stats()["force_max"], rel=1e-5)
+    assert a.stable
+
+
+def test_sweep_up_down_and_independent_share_the_table(drv):
+    w = np.linspace(0.95, 1.05, 3)
+    up = ns.sweep(drv, w, direction="up")
+    down = ns.sweep(drv, w, direction="down")
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(2) as ex:
+        ind = ns.sweep(drv, w, direction="independent", executor=ex)
+    for s in (up, down, ind):
+        assert s.success, s.message
+        df = s.to_frame()
+        assert list(df.columns) == hbm.FRAME_COLUMNS
+        assert not df.drop(columns=["stable"]).isna().any().any()
+    assert list(down.to_frame()["omega_bar"]) == list(w[::-1])
+    np.testing.assert_allclose(up.to_frame()["force_max"], ind.to_frame()["force_max"], rtol=1e-5)
+
+
+def test_divergence_stops_with_a_message_not_nans():
+    # negative damping: the "steady state" grows without bound
+    lin = dl.LinearSystem(np.eye(1), -5.0 * np.eye(1), np.eye(1),
+                          dl.Excitation(mean=np.zeros(1), harmonics={1: np.array([1.0 + 0j])}))
+    r = ns.steady_state(lin, 1.0, steps_per_period=256, max_periods=400, method="periods")
+    assert not r.success and r.status in (1, 2) and r.message
+    sw = ns.sweep(lin, [1.0], steps_per_period=256, max_periods=400, method="periods")
+    assert not sw.success and sw.failures and sw.to_frame().empty
+
+
+@pytest.mark.parametrize(
+    "kwargs,match",
+    [
+        (dict(rtol=0.0), "rtol must be a positive"),
+        (dict(rtol=-1e-6), "rtol must be a positive"),
+        (dict(max_periods=0), "max_periods must be a positive integer"),
+        (dict(steps_per_period=0), "steps_per_period must be a positive integer"),
+        (dict(steps_per_period=10.5), "steps_per_period must be a positive integer"),
+        (dict(nu=0), "nu must be a positive integer"),
+        (dict(method="euler"), "method must be"),
+        (dict(y0=np.zeros(3)), "y0 must have 6 entries"),
+    ],
+)
+def test_bad_arguments_raise(drv, kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        ns.steady_state(drv, 1.0, **kwargs)
+
+
+def test_bad_sweep_arguments_raise(drv):
+    with pytest.raises(ValueError, match="positive frequencies"):
+        ns.sweep(drv, [])
+    with pytest.raises(ValueError, match="positive frequencies"):
+        ns.sweep(drv, [0.5, -1.0])
+    with pytest.raises(ValueError, match="direction"):
+        ns.sweep(drv, [1.0], direction="sideways")
+    with pytest.raises(ValueError, match="omega_bar must be"):
+        ns.steady_state(drv, 0.0)
+
+
+def test_spectra_use_the_hbm_phase_convention():
+    # x = 0.3 + 2 cos(t + 0.4) + 0.5 cos(3t - 1.0)
+    n = 256
+    t = 2 * np.pi * np.arange(n) / n
+    x = 0.3 + 2 * np.cos(t + 0.4) + 0.5 * np.cos(3 * t - 1.0)
+    amp, ph = dl.spectra.harmonics_of_samples(x, 4)
+    np.testing.assert_allclose(amp, [0.3, 2.0, 0.0, 0.5, 0.0], atol=1e-12)
+    np.testing.assert_allclose(ph[[1, 3]], [0.4, -1.0], atol=1e-12)
+    # the HBM coefficients a_k cos + b_k sin of the same signal give the same phases
+    a1, b1 = 2 * np.cos(0.4), -2 * np.sin(0.4)
+    assert np.arctan2(-b1, a1) == pytest.approx(0.4)
+    with pytest.raises(ValueError, match="samples"):
+        dl.spectra.harmonics_of_samples(x[:5], 4)
