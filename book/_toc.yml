@@ -16,6 +16,14 @@ parts:
       - file: hbm_method
       - file: fig07_hbm_models
       - file: fig13_eps2_effect
+  - caption: Numerical simulation against harmonic balance (Sect. 4.1)
+    chapters:
+      - file: ns_method
+      - file: fig08_hbm_vs_ns
+      - file: fig09_time_histories
+      - file: fig10_mesh_force
+      - file: fig11_spectra_delta2
+      - file: fig12_spectra_force
   - caption: About this companion
     chapters:
       - file: design

@@ -97,7 +97,8 @@ def compare_frames(
                     f"first at row {i}: {x[i]!r} vs reference {y[i]!r}"
                 )
         else:
-            sa, sb = a.astype(str).to_numpy(), b.astype(str).to_numpy()
+            sa = a.astype(object).where(a.notna(), "").astype(str).to_numpy()
+            sb = b.astype(object).where(b.notna(), "").astype(str).to_numpy()
             bad = np.nonzero(sa != sb)[0]
             if bad.size:
                 i = int(bad[0])
@@ -115,8 +116,9 @@ def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict
         or differs; empty when everything regenerated to the reference.
     """
     new_dir, ref_dir = Path(new_dir), Path(ref_dir)
-    new_files = {p.name for p in new_dir.glob("*.csv")}
-    ref_files = {p.name for p in ref_dir.glob("*.csv")}
+    # timings depend on the machine and its load: reported, never compared
+    new_files = {p.name for p in new_dir.glob("*.csv") if not p.name.endswith("_timing.csv")}
+    ref_files = {p.name for p in ref_dir.glob("*.csv") if not p.name.endswith("_timing.csv")}
     out: dict[str, list[str]] = {}
     for name in sorted(ref_files - new_files):
         out[name] = ["not regenerated (missing from the new results)"]

@@ -674,3 +674,267 @@ def fig13_eps2_effect(
 
 
 REGISTRY.update({"fig07": fig07_model_sweeps, "fig13": fig13_eps2_effect})
+
+
+# --------------------------------------------------------------------------
+# numerical simulation against harmonic balance: Figs 8-12
+# --------------------------------------------------------------------------
+def fig08_hbm_vs_ns(
+    params: DrivelineParams | None = None,
+    harmonics: int = 6,
+    omega_bar: tuple[float, float] = (0.5, 1.5),
+    ns_points: int = 101,
+) -> Study:
+    """HBM (Model III, N harmonics) against NS swept up and down (Fig. 8), with timings.
+
+    The timings go to a frame of their own (``timing``), which the regression
+    check does not compare: they depend on the machine and its load.
+    """
+    import time as _time
+
+    from . import hbm, ns
+
+    p = _params(params)
+    sys_ = Driveline(p, ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    t0 = _time.perf_counter()
+    hsw = hbm.sweep(sys_, omega_bar, harmonics=harmonics, stability=False)
+    t_hbm = _time.perf_counter() - t0
+    w = np.linspace(omega_bar[0], omega_bar[1], ns_points)
+    up = ns.sweep(sys_, w, direction="up")
+    down = ns.sweep(sys_, w, direction="down")
+    frames = [_sweep_frame(hsw, f"HBM N={harmonics}")]
+    for name, s in (("NS up", up), ("NS down", down)):
+        df = s.to_frame()
+        df.insert(0, "case", name)
+        frames.append(df)
+    sweep_df = pd.concat(frames, ignore_index=True)
+    timing = pd.DataFrame([
+        {"what": f"HBM sweep, N = {harmonics}, {len(hsw.points)} points", "seconds": t_hbm,
+         "paper_seconds": 1200.0},
+        {"what": f"NS sweep up, {ns_points} points", "seconds": up.elapsed, "paper_seconds": 7200.0},
+        {"what": f"NS sweep down, {ns_points} points", "seconds": down.elapsed, "paper_seconds": 7200.0},
+    ])
+    h = 0.5 * p.b
+    hb_df = frames[0]
+    ns_df = frames[1]
+    band_ns = impact_bands(ns_df, p.b)
+    dlo, dhi = band_ns["double_sided"]
+    in_band = ns_df[(ns_df["omega_bar"] >= dlo) & (ns_df["omega_bar"] <= dhi)]
+    hb_at = np.interp(in_band["omega_bar"], hb_df["omega_bar"], hb_df["delta2_max"])
+    diff = in_band["delta2_max"].to_numpy() - hb_at
+    hyst = _curve_gap(frames[1], frames[2], "delta2_max")
+    rows = [
+        verdict(
+            "fig08_hbm_underpredicts",
+            f"NS - HBM of delta2_max over the NS double-sided band: mean {diff.mean() * 1e6:.2f} um, "
+            f"largest {diff.max() * 1e6:.2f} um ({diff.max() / h * 100:.1f} % of b/2); "
+            f"positive at {np.mean(diff > 0) * 100:.0f} % of the points",
+            holds=bool(np.mean(diff > 0) >= 0.9),
+            note=f"NS double-sided band {dlo:.3f}-{dhi:.3f} (101-point grid); up and down NS sweeps "
+            f"differ by at most {hyst * 1e6:.2g} um in delta2_max (no hysteresis)",
+        ),
+        verdict("timing_ns", "see the timing table", status="not reproducible",
+                note="hardware of 2016 against this machine; our times are in fig08_timing.csv"),
+        verdict("timing_hbm", "see the timing table", status="not reproducible",
+                note="hardware of 2016 against this machine; our times are in fig08_timing.csv"),
+    ]
+    settings = {"harmonics": harmonics, "omega_bar": omega_bar, "ns_points": ns_points, "b_m": p.b,
+                "ns_rtol": up.settings.get("rtol", 1e-7)}
+    return Study("fig08", {"sweep": sweep_df, "timing": timing}, claims_frame(rows), settings)
+
+
+def _pair(p: DrivelineParams, omega_bar: float, harmonics: int):
+    """NS steady state and HBM solution at one frequency, on the NS time grid."""
+    from . import hbm, ns
+
+    sys_ = Driveline(p, ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    r = ns.steady_state(sys_, omega_bar)
+    h = hbm.solve(sys_, omega_bar, harmonics)
+    if not (r.success and h.success):
+        raise RuntimeError(f"omega_bar = {omega_bar}: NS {r.message}; HBM {h.message}")
+    return sys_, r, h
+
+
+def _time_histories(p, omega_bars, harmonics) -> pd.DataFrame:
+    rows = []
+    for w in omega_bars:
+        sys_, r, h = _pair(p, w, harmonics)
+        th_ns = r.time_history()
+        th_h = h.time_history(r.steps_per_period)
+        rows.append(pd.DataFrame({
+            "omega_bar": w, "t_s": th_ns["t"],
+            "delta1_ns_rad": th_ns["delta1"], "delta1_hbm_rad": th_h["delta1"],
+            "delta2_ns_m": th_ns["delta2"], "delta2_hbm_m": th_h["delta2"],
+            "F_ns_N": th_ns["F_gu"], "F_hbm_N": th_h["F_gu"],
+        }))
+    return pd.concat(rows, ignore_index=True)
+
+
+def _spectra(p, omega_bars, harmonics, column) -> pd.DataFrame:
+    from . import spectra
+
+    rows = []
+    for w in omega_bars:
+        sys_, r, h = _pair(p, w, harmonics)
+        th_h = h.time_history(r.steps_per_period)
+        a_ns, ph_ns = r.harmonics(column, harmonics)
+        a_h, ph_h = spectra.harmonics_of_samples(th_h[column].to_numpy(), harmonics)
+        for k in range(harmonics + 1):
+            rows.append({"omega_bar": w, "harmonic": k, "amp_ns": a_ns[k], "amp_hbm": a_h[k],
+                         "phase_ns_rad": ph_ns[k], "phase_hbm_rad": ph_h[k],
+                         "phase_diff_rad": float(np.angle(np.exp(1j * (ph_h[k] - ph_ns[k]))))})
+    return pd.DataFrame(rows)
+
+
+def _peaks(frame: pd.DataFrame, w: float, col: str) -> tuple[float, float]:
+    d = frame[frame["omega_bar"] == w][col]
+    return float(d.max()), float(d.min())
+
+
+def fig09_time_histories(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
+    """delta1(t) and delta2(t), HBM against NS, at single- and double-sided impacts (Fig. 9)."""
+    p = _params(params)
+    th = _time_histories(p, omega_bars, harmonics)
+    rows = []
+    gaps = {}
+    for w in omega_bars:
+        d = th[th["omega_bar"] == w]
+        gaps[w] = (float(np.max(np.abs(d["delta1_ns_rad"] - d["delta1_hbm_rad"])) / np.ptp(d["delta1_ns_rad"])),
+                   float(np.max(np.abs(d["delta2_ns_m"] - d["delta2_hbm_m"])) / (0.5 * p.b)))
+    rows.append(verdict(
+        "fig09_delta1_agrees",
+        f"largest |NS - HBM| of delta1 at {omega_bars[0]}: {gaps[omega_bars[0]][0] * 100:.2f} % of its "
+        f"peak-to-peak; of delta2: {gaps[omega_bars[0]][1] * 100:.1f} % of b/2",
+        holds=bool(gaps[omega_bars[0]][0] < 0.05),
+        note="'agree' judged as within 5 % of the peak-to-peak of delta1",
+    ))
+    rows.append(verdict(
+        "fig09_double_sided_worse",
+        f"largest |NS - HBM| of delta2: {gaps[omega_bars[0]][1] * 100:.1f} % of b/2 at {omega_bars[0]}, "
+        f"{gaps[omega_bars[1]][1] * 100:.1f} % at {omega_bars[1]}",
+        holds=bool(gaps[omega_bars[1]][1] > gaps[omega_bars[0]][1]),
+    ))
+    return Study("fig09", {"time": th}, claims_frame(rows),
+                 {"omega_bars": list(omega_bars), "harmonics": harmonics, "b_m": p.b})
+
+
+def fig10_mesh_force(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
+    """F_gu(t), HBM against NS (Fig. 10), with the peaks the paper quotes."""
+    p = _params(params)
+    th = _time_histories(p, omega_bars, harmonics)
+    w1, w2 = omega_bars
+    ns1, _ = _peaks(th, w1, "F_ns_N")
+    hb1, _ = _peaks(th, w1, "F_hbm_N")
+    ns2max, ns2min = _peaks(th, w2, "F_ns_N")
+    hb2max, hb2min = _peaks(th, w2, "F_hbm_N")
+    peaks = pd.DataFrame([
+        {"omega_bar": w1, "method": "NS", "F_max_N": ns1, "F_min_N": _peaks(th, w1, "F_ns_N")[1]},
+        {"omega_bar": w1, "method": f"HBM N={harmonics}", "F_max_N": hb1, "F_min_N": _peaks(th, w1, "F_hbm_N")[1]},
+        {"omega_bar": w2, "method": "NS", "F_max_N": ns2max, "F_min_N": ns2min},
+        {"omega_bar": w2, "method": f"HBM N={harmonics}", "F_max_N": hb2max, "F_min_N": hb2min},
+    ])
+    rows = [
+        verdict("fig10_single_sided_peak", ns1, note=f"NS peak on the sampled period; HBM gives {hb1:.0f} N"),
+        verdict("fig10_double_sided_max", ns2max, note=f"NS; HBM gives {hb2max:.0f} N"),
+        verdict("fig10_double_sided_min", ns2min, note=f"NS; HBM gives {hb2min:.0f} N"),
+    ]
+    return Study("fig10", {"time": th, "peaks": peaks}, claims_frame(rows),
+                 {"omega_bars": list(omega_bars), "harmonics": harmonics})
+
+
+PHASE_AGREE_RAD = 0.1
+
+
+def _phase_verdicts(spec: pd.DataFrame, w_single: float, w_double: float, ids: tuple[str, str],
+                    double_rule: str) -> list[dict]:
+    s = spec[(spec["omega_bar"] == w_single) & (spec["harmonic"] >= 1)]
+    d = spec[(spec["omega_bar"] == w_double) & (spec["harmonic"] >= 1)]
+    ds, dd = np.abs(s["phase_diff_rad"].to_numpy()), np.abs(d["phase_diff_rad"].to_numpy())
+    single_holds = bool(np.all(ds[:3] <= PHASE_AGREE_RAD) and np.all(ds[3:] > PHASE_AGREE_RAD))
+    if double_rule == "all":
+        double_holds = bool(np.all(dd > PHASE_AGREE_RAD))
+    else:  # all but the first
+        double_holds = bool(dd[0] <= PHASE_AGREE_RAD and np.all(dd[1:] > PHASE_AGREE_RAD))
+    fmt = lambda a: ", ".join(f"{x:.2f}" for x in a)  # noqa: E731
+    note = f"'agree' means |phase difference| <= {PHASE_AGREE_RAD} rad"
+    return [
+        verdict(ids[0], f"|HBM - NS| phase, harmonics 1-6: {fmt(ds)} rad", holds=single_holds, note=note),
+        verdict(ids[1], f"|HBM - NS| phase, harmonics 1-6: {fmt(dd)} rad", holds=double_holds, note=note),
+    ]
+
+
+def fig11_spectra_delta2(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
+    """Harmonic amplitudes and phases of delta2, HBM against NS (Fig. 11)."""
+    p = _params(params)
+    spec = _spectra(p, omega_bars, harmonics, "delta2")
+    rows = _phase_verdicts(spec, *omega_bars, ("fig11_phase_single", "fig11_phase_double"), "all")
+    return Study("fig11", {"spectrum": spec}, claims_frame(rows),
+                 {"omega_bars": list(omega_bars), "harmonics": harmonics, "unit": "m"})
+
+
+def fig12_spectra_force(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
+    """Harmonic amplitudes and phases of F_gu, HBM against NS (Fig. 12)."""
+    p = _params(params)
+    spec = _spectra(p, omega_bars, harmonics, "F_gu")
+    rows = _phase_verdicts(spec, *omega_bars, ("fig12_phase_single", "fig12_phase_double"), "but_first")
+    return Study("fig12", {"spectrum": spec}, claims_frame(rows),
+                 {"omega_bars": list(omega_bars), "harmonics": harmonics, "unit": "N"})
+
+
+REGISTRY.update({"fig08": fig08_hbm_vs_ns, "fig09": fig09_time_histories, "fig10": fig10_mesh_force,
+                 "fig11": fig11_spectra_delta2, "fig12": fig12_spectra_force})
+
+
+def ns_accuracy(
+    params: DrivelineParams | None = None,
+    omega_bars: tuple[float, ...] = (0.825, 1.0),
+    points_per_mode: tuple[int, ...] = (12, 24, 48, 96),
+    ref_rtol: float = 1e-11,
+) -> Study:
+    """Step refinement of the NS against a tight solve_ivp reference over one steady period.
+
+    The reference (DOP853, ``ref_rtol``) starts from the NS steady state at
+    the finest step and is sampled at 200001 points; the errors are relative
+    to its extremes of F_gu and delta2.
+    """
+    from scipy.integrate import solve_ivp
+
+    from . import ns
+
+    p = _params(params)
+    sys_ = Driveline(p, ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    Minv = np.linalg.inv(sys_.M)
+
+    def f(t, y, w):
+        x, v = y[:3], y[3:]
+        a = Minv @ (sys_.excitation(t, w) - sys_.C @ v - sys_.K @ x
+                    - sys_.nonlinear_force(x[:, None])[:, 0])
+        return np.concatenate([v, a])
+
+    rows = []
+    for wb in omega_bars:
+        fine = ns.steady_state(sys_, wb, points_per_mode=max(points_per_mode), rtol=1e-10)
+        w = wb * sys_.omega_ref
+        T = 2 * np.pi / w
+        ref = solve_ivp(f, (0, T), fine.y[:, 0], method="DOP853", args=(w,), rtol=ref_rtol,
+                        atol=1e-15, dense_output=True)
+        Y = ref.sol(np.linspace(0, T, 200001))
+        F = sys_.mesh_force(Y[1])
+        for ppm in points_per_mode:
+            r = ns.steady_state(sys_, wb, points_per_mode=ppm, rtol=1e-10)
+            st = r.stats()
+            rows.append({
+                "omega_bar": wb, "points_per_mode": ppm, "steps_per_period": r.steps_per_period,
+                "err_F_max": st["force_max"] / F.max() - 1,
+                "err_F_min": (st["force_min"] / F.min() - 1) if F.min() < 0 else 0.0,
+                "err_delta2_max": (st["delta2_max"] - Y[1].max()) / abs(Y[1].max()),
+                "err_delta2_min": (st["delta2_min"] - Y[1].min()) / abs(Y[1].min()),
+            })
+    tab = pd.DataFrame(rows)
+    default = tab[tab["points_per_mode"] == 48]
+    worst = float(default[["err_F_max", "err_F_min", "err_delta2_max", "err_delta2_min"]].abs().to_numpy().max())
+    return Study("ns_accuracy", {"refinement": tab}, claims_frame([]),
+                 {"omega_bars": list(omega_bars), "ref_rtol": ref_rtol, "worst_default": worst})
+
+
+REGISTRY.update({"ns_accuracy": ns_accuracy})

@@ -1,0 +1,109 @@
+"""Benchmark: numerical simulation to periodic steady state.
+
+Prints, from one run on this machine:
+  * the NS sweep up and down, 101 points each over omega_bar in [0.5, 1.5]:
+    one after the other, and the two at once on a 2-process pool;
+  * one excitation period integrated by our compiled RK4 and by
+    scipy.integrate.solve_ivp (LSODA, analytic Jacobian), both checked
+    against a tight DOP853 reference for the F_gu peak, so the comparison is
+    at (at least) the same accuracy;
+  * the per-point ratio: our steady state (shooting) against LSODA doing what
+    a plain time integration must do, the number of periods our plain
+    integration needs at that point times LSODA's measured cost per period.
+
+Targets (issue 4): up + down sweep <= 60 s on 2 cores; per point >= 20x faster than LSODA.
+Run: .venv/bin/python benchmarks/bench_ns.py
+"""
+
+from __future__ import annotations
+
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+import driveline as dl
+from driveline import ns
+
+
+def make():
+    p = dl.DrivelineParams.paper()
+    return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+
+
+def run_sweep(direction: str) -> float:
+    sys_ = make()
+    s = ns.sweep(sys_, np.linspace(0.5, 1.5, 101), direction=direction)
+    assert s.success, s.message
+    return s.elapsed
+
+
+def main() -> None:
+    sys_ = make()
+    ns.steady_state(sys_, 1.0)  # load the compiled kernels
+    t_up = run_sweep("up")
+    t_down = run_sweep("down")
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(2) as ex:
+        list(ex.map(run_sweep, ["up", "down"]))
+    t_par = time.perf_counter() - t0
+    print(f"NS sweep up, 101 points:             {t_up:7.2f} s")
+    print(f"NS sweep down, 101 points:           {t_down:7.2f} s")
+    print(f"up and down at once, 2 processes:    {t_par:7.2f} s   (target <= 60 s: "
+          f"{'met' if t_par <= 60 else 'missed'}, ratio {t_par / 60:.3f}); paper: 2 h per sweep")
+
+    Minv = np.linalg.inv(sys_.M)
+
+    def f(t, y, w):
+        x, v = y[:3], y[3:]
+        a = Minv @ (sys_.excitation(t, w) - sys_.C @ v - sys_.K @ x - sys_.nonlinear_force(x[:, None])[:, 0])
+        return np.concatenate([v, a])
+
+    def jac(t, y, w):
+        J = np.zeros((6, 6))
+        J[:3, 3:] = np.eye(3)
+        J[3:, :3] = -Minv @ (sys_.K + sys_.nonlinear_jacobian(y[:3, None])[:, :, 0])
+        J[3:, 3:] = -Minv @ sys_.C
+        return J
+
+    for wb in (0.825, 1.0):
+        w = wb * sys_.omega_ref
+        T = 2 * np.pi / w
+        steady = ns.steady_state(sys_, wb, rtol=1e-10)
+        y0 = steady.y[:, 0]
+        ref = solve_ivp(f, (0, T), y0, method="DOP853", args=(w,), rtol=1e-11, atol=1e-15, dense_output=True)
+        Fref = sys_.mesh_force(ref.sol(np.linspace(0, T, 200001))[1]).max()
+        # ours: one plain period
+        prep = ns._Prepared(sys_)
+        N = steady.steps_per_period
+        prep.run(y0, 0.0, T / N, N, w, record=True)  # warm
+        t0 = time.perf_counter()
+        reps = 20
+        for _ in range(reps):
+            prep.run(y0, 0.0, T / N, N, w, record=True)
+        t_ours = (time.perf_counter() - t0) / reps
+        err_ours = steady.stats()["force_max"] / Fref - 1
+        # LSODA, analytic Jacobian: tighten rtol until it is as accurate as ours
+        for rtol in (1e-6, 1e-7, 1e-8, 1e-9, 1e-10):
+            t0 = time.perf_counter()
+            sol = solve_ivp(f, (0, T), y0, method="LSODA", jac=jac, args=(w,), rtol=rtol,
+                            atol=rtol * 1e-4 * np.concatenate([sys_.x_scale, sys_.x_scale * w]),
+                            dense_output=True)
+            t_ls = time.perf_counter() - t0
+            tt = np.linspace(0, T, 200001)
+            err_ls = sys_.mesh_force(sol.sol(tt)[1]).max() / Fref - 1
+            if abs(err_ls) <= max(abs(err_ours), 1e-5):
+                break
+        plain = ns.steady_state(sys_, wb, method="periods")
+        t_point = ns.steady_state(sys_, wb).elapsed
+        est_lsoda_point = t_ls * plain.periods
+        print(f"omega_bar = {wb}: one period, ours {1e3 * t_ours:.2f} ms (F_max error {err_ours:+.1e}), "
+              f"LSODA rtol {rtol:g} {1e3 * t_ls:.0f} ms (error {err_ls:+.1e}): {t_ls / t_ours:.0f} x")
+        print(f"   per point: ours (shooting) {1e3 * t_point:.0f} ms; plain integration needs "
+              f"{plain.periods} periods, i.e. LSODA about {est_lsoda_point:.1f} s: "
+              f"{est_lsoda_point / t_point:.0f} x (target >= 20 x)")
+
+
+if __name__ == "__main__":
+    main()
