@@ -19,7 +19,7 @@ $(STAMP): environment.txt pyproject.toml
 	touch $(STAMP)
 
 book: $(STAMP)
-	$(VENV)/bin/jupyter-book build book --warningiserror --nitpick --keep-going
+	$(VENV)/bin/jupyter-book build book --all --warningiserror --nitpick --keep-going
 	@echo "site written to book/_build/html/index.html"
 
 test: $(STAMP)

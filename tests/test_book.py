@@ -34,7 +34,7 @@ def _toc_files() -> list[str]:
 def _build(src: Path, out: Path, results: Path) -> subprocess.CompletedProcess:
     env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results))
     return subprocess.run(
-        [*JB, "build", str(src), "--path-output", str(out), "--warningiserror", "--nitpick",
+        [*JB, "build", str(src), "--all", "--path-output", str(out), "--warningiserror", "--nitpick",
          "--keep-going"],
         capture_output=True, text=True, env=env, timeout=1800,
     )
