@@ -24,6 +24,12 @@ parts:
       - file: fig10_mesh_force
       - file: fig11_spectra_delta2
       - file: fig12_spectra_force
+  - caption: The feasibility study (Tables 3-4, Fig. 14)
+    chapters:
+      - file: table3_feasibility
+      - file: table4_min_eps2
+      - file: fig14_eps2_accuracy
+      - file: why_hbm_fails
   - caption: About this companion
     chapters:
       - file: design

@@ -48,7 +48,8 @@ class Claim:
     unit : str
         Unit of ``paper_value`` (empty for qualitative claims).
     tolerance : float or None
-        Allowed difference, ``tolerance_type`` ``"relative"`` or ``"absolute"``.
+        Allowed difference, ``tolerance_type`` ``"relative"``, ``"absolute"``, or
+        ``"factor"`` (ours within a factor ``tolerance`` of the paper's, either way).
     """
 
     id: str
@@ -67,6 +68,8 @@ class Claim:
             return "-"
         if self.tolerance_type == "relative":
             return f"{100 * self.tolerance:g} % (relative)"
+        if self.tolerance_type == "factor":
+            return f"factor {self.tolerance:g} either way"
         return f"{self.tolerance:g} {self.unit} (absolute)".replace("  ", " ")
 
 
@@ -80,8 +83,9 @@ def load_claims(path: str | Path | None = None) -> dict[str, Claim]:
         kind = entry.get("kind")
         if kind not in ("quantitative", "qualitative"):
             raise ValueError(f"{path}: claim {key!r} has kind {kind!r}; use quantitative or qualitative")
-        if kind == "quantitative" and entry.get("tolerance_type") not in ("relative", "absolute"):
-            raise ValueError(f"{path}: quantitative claim {key!r} needs tolerance_type relative or absolute")
+        if kind == "quantitative" and entry.get("tolerance_type") not in ("relative", "absolute", "factor"):
+            raise ValueError(
+                f"{path}: quantitative claim {key!r} needs tolerance_type relative, absolute or factor")
         out[key] = Claim(id=key, **entry)
     return out
 
@@ -137,9 +141,12 @@ def verdict(
             status = "differs"
         else:
             ref = float(c.paper_value)
-            diff = abs(value - ref)
-            allowed = c.tolerance * (abs(ref) if c.tolerance_type == "relative" else 1.0)
-            status = "reproduced" if diff <= allowed else "differs"
+            if c.tolerance_type == "factor":
+                ok = value > 0 and ref > 0 and abs(math.log(value / ref)) <= math.log(c.tolerance)
+            else:
+                allowed = c.tolerance * (abs(ref) if c.tolerance_type == "relative" else 1.0)
+                ok = abs(value - ref) <= allowed
+            status = "reproduced" if ok else "differs"
     else:
         if holds is None:
             raise ValueError(f"claim {claim_id!r} is qualitative: pass holds=True or False")

@@ -578,6 +578,7 @@ def sweep(
     h_min: float = 1e-6,
     h_max: float | None = None,
     restart: bool = False,
+    stop_on_failure: bool = False,
     progress: Callable[[float], None] | None = None,
 ) -> Sweep:
     """Frequency sweep of the periodic response by harmonic balance.
@@ -614,6 +615,8 @@ def sweep(
         from the first success; the skipped range is listed in ``failures``
         and the sweep's ``success`` stays False. Without it (default) the
         sweep stops (arclength) or keeps the last converged guess (natural).
+    stop_on_failure : bool
+        Natural stepping: stop at the first point that does not converge.
     progress : callable, optional
         Called with the current omega_bar after every accepted point.
 
@@ -650,7 +653,7 @@ def sweep(
                      settings=settings)
     if method == "natural":
         return _natural_sweep(hb, first, w0, w1, step, tol, max_iter, stability, progress, settings,
-                              restart)
+                              restart, stop_on_failure)
     from .continuation import pseudo_arclength
 
     fun = hb.scaled()
@@ -714,7 +717,7 @@ def _accepted(hb: HarmonicBalance, u: NDArray, lam: float, iters: int, stability
 
 
 def _natural_sweep(hb, first, w0, w1, step, tol, max_iter, stability, progress, settings,
-                   restart) -> Sweep:
+                   restart, stop_on_failure=False) -> Sweep:
     n = int(math.floor(abs(w1 - w0) / step + 1e-9))
     grid = w0 + np.sign(w1 - w0) * step * np.arange(n + 1)
     if abs(grid[-1] - w1) > 1e-12:
@@ -743,6 +746,8 @@ def _natural_sweep(hb, first, w0, w1, step, tol, max_iter, stability, progress, 
         else:
             failures.append({"omega_bar": float(w), "status": nres.status, "message": nres.message,
                              "residual": nres.residual})
+            if stop_on_failure:
+                break
     ok = not failures
     missing = len(grid) - len(pts)
     msg = ("all points converged" if ok else

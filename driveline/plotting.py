@@ -16,7 +16,8 @@ from matplotlib.figure import Figure
 from .studies import Study
 
 __all__ = ["use_book_style", "show_claims", "fig02", "fig03", "fig04", "fig05", "fig06", "fig07", "fig08", "fig09", "fig10",
-           "fig11", "fig12", "fig13", "ns_accuracy"]
+           "fig11", "fig12", "fig13", "fig14",
+           "ns_accuracy"]
 
 MM = 1e3  # m -> mm
 
@@ -345,5 +346,31 @@ def ns_accuracy(study: Study) -> Figure:
     ax.set_xlabel("RK4 steps per period of the 4.2 kHz contact mode")
     ax.set_ylabel("|relative error|")
     ax.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+def fig14(study: Study) -> Figure:
+    """Fig. 14: (a) delta1 max/mean/min for each N and eps2; (b) smallest feasible eps2 against N."""
+    use_book_style()
+    df = study.frames["sweep"]
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2), gridspec_kw={"width_ratios": [2, 1]})
+    cmap = plt.get_cmap("viridis")
+    cases = list(df["case"].unique())
+    for i, case in enumerate(cases):
+        d = df[df["case"] == case]
+        ls = "-" if "smallest" in case else "--"
+        for col in ("delta1_max", "delta1_mean", "delta1_min"):
+            a.plot(d["omega_bar"], d[col], ls, color=cmap(i / max(len(cases) - 1, 1)), lw=1.2,
+                   label=case if col == "delta1_max" else None)
+    a.set_xlabel(r"$\bar\omega$")
+    a.set_ylabel(r"$\delta_1$ max, mean, min [rad]")
+    a.legend(fontsize=6)
+    m = study.frames["min_eps2"]
+    bx.semilogy(m["harmonics"], m["eps2_min_m"] * MM, "o-", color="tab:blue", label="this book (grid)")
+    bx.semilogy(m["harmonics"], m["paper_eps2_mm"], "s--", color="tab:red", label="paper, Table 4")
+    bx.set_xlabel("number of harmonics N")
+    bx.set_ylabel(r"smallest feasible $\varepsilon_2$ [mm]")
+    bx.legend(fontsize=8)
     fig.tight_layout()
     return fig

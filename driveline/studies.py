@@ -12,6 +12,7 @@ names carry the unit: ``rho_m``, ``F_N``, ...).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -938,3 +939,282 @@ def ns_accuracy(
 
 
 REGISTRY.update({"ns_accuracy": ns_accuracy})
+
+
+# --------------------------------------------------------------------------
+# the feasibility study: Tables 3 and 4, Fig. 14
+# --------------------------------------------------------------------------
+#: the protocol's settings (recorded with every verdict)
+PROTOCOL = {
+    "omega_bar": (0.5, 1.5),
+    "residual_max": 1e-8,      # every accepted point: ||R|| / ||F|| below this
+    "h_min": 1e-6,             # arclength: the step may not fall below this
+    "natural_step": 0.005,     # natural stepping: omega_bar step
+    "natural_max_iter": 40,    # natural stepping: Newton iterations per point
+    "arclength_max_iter": 8,   # arclength: corrector iterations per step
+}
+
+
+def feasibility(system: Driveline, harmonics: int, method: str = "arclength",
+                n_time: int | None = None) -> dict[str, Any]:
+    """The protocol's verdict: did the HBM sweep "accomplish" the response?
+
+    Accomplished means: the sweep over ``PROTOCOL["omega_bar"]`` reaches its
+    end without a restart; every accepted point has a relative residual below
+    ``PROTOCOL["residual_max"]``; for ``"arclength"`` no step had to fall
+    below ``h_min`` (``max_iter`` corrector iterations per step), for
+    ``"natural"`` every point of the fixed grid converged from the previous
+    one within ``natural_max_iter`` Newton iterations.
+
+    Returns
+    -------
+    dict
+        ``accomplished`` (bool), ``reason``, ``omega_bar_reached`` (the end of
+        the converged path, or the first failed grid point), ``points``,
+        ``max_residual``, and the settings used.
+    """
+    from . import hbm
+
+    P = PROTOCOL
+    if method == "natural":
+        sw = hbm.sweep(system, P["omega_bar"], harmonics=harmonics, n_time=n_time, method="natural",
+                       step=P["natural_step"], max_iter=P["natural_max_iter"], stability=False,
+                       tol=1e-10, stop_on_failure=True)
+    else:
+        sw = hbm.sweep(system, P["omega_bar"], harmonics=harmonics, n_time=n_time,
+                       max_iter=P["arclength_max_iter"], h_min=P["h_min"], stability=False, tol=1e-10)
+    res = max((q.residual for q in sw.points), default=math.nan)
+    if method == "natural" and sw.failures:
+        reached = sw.failures[0]["omega_bar"]
+    else:
+        reached = max((q.omega_bar for q in sw.points), default=math.nan)
+    ok = bool(sw.success and res < P["residual_max"])
+    reason = "accomplished" if ok else sw.message
+    return {"accomplished": ok, "reason": reason, "omega_bar_reached": float(reached),
+            "points": len(sw.points), "max_residual": float(res), "method": method,
+            "harmonics": harmonics, "n_time": sw.settings["n_time"], "sweep": sw}
+
+
+def _model_of(p: DrivelineParams, name: str, sigma: float | None = None, eps2: float | None = None,
+              n: int | None = None):
+    if name == "Model I":
+        return ModelI(b=p.b, sigma=sigma or p.sigma_g)
+    if name == "Model II":
+        return ModelII(b=p.b, sigma=sigma or p.sigma_g)
+    return ModelIII(b=p.b, eps2=eps2 or p.eps2, n=n or p.n)
+
+
+def failure_diagnosis(p: DrivelineParams, table: pd.DataFrame) -> pd.DataFrame:
+    """Evidence at the last accepted point of every failed arclength sweep.
+
+    Columns: the omega_bar reached; delta2 min/max there relative to +-b/2
+    (in um: a value near 0 means an extreme of delta2(t) grazes a contact
+    point); the smallest distance of any AFT sample of delta2 from +-b/2 in
+    units of the switch width of the model (1/sigma or eps1), and in units of
+    the sample spacing of delta2; the condition number of the Jacobian; Hill
+    stability; the NS steady state's regime and delta2_min at that omega_bar.
+    """
+    from . import ns
+
+    out = []
+    for _, r in table[(table["method"] == "arclength") & ~table["accomplished"]].iterrows():
+        sw = r["_sweep"]
+        last = sw.points[-1]
+        hb = last.hb
+        z = last.coefficients.ravel()
+        _, J, _, _ = hb.residual(z, last.omega_bar)
+        Js = J * hb.scale[None, :]
+        st = last.stats()
+        X = hb.time_samples(z)[1]
+        h = 0.5 * p.b
+        width = (1.0 / r["sigma_per_m"]) if np.isfinite(r["sigma_per_m"]) else (p.n - 1) * p.eps2
+        dist = float(np.min(np.abs(np.abs(X) - h)))
+        spacing = float(np.max(np.abs(np.diff(np.append(X, X[0])))))
+        s = hb.hill_exponents(z, last.omega_bar)
+        nsr = ns.steady_state(sys_ := hb.system, last.omega_bar)  # noqa: F841
+        nst = nsr.stats() if nsr.success else {}
+        out.append({
+            "model": r["model"], "harmonics": r["harmonics"], "omega_bar": last.omega_bar,
+            "d2min_minus_neg_b2_um": (st["delta2_min"] + h) * 1e6,
+            "d2max_minus_b2_um": (st["delta2_max"] - h) * 1e6,
+            "nearest_sample_in_switch_widths": dist / width,
+            "switch_width_in_sample_spacings": width / spacing,
+            "cond_jacobian": float(np.linalg.cond(Js)),
+            "hill_stable": bool(np.all(s.real < 1e-6 * hb.Omega(last.omega_bar))),
+            "ns_regime": nst.get("regime", "failed"),
+            "ns_d2min_mm": nst.get("delta2_min", np.nan) * 1e3,
+            "hbm_d2min_mm": st["delta2_min"] * 1e3,
+        })
+    return pd.DataFrame(out)
+
+
+def table3_feasibility(
+    params: DrivelineParams | None = None,
+    harmonics: tuple[int, ...] = (6, 8, 10, 12),
+    sigmas: tuple[float, ...] = (1e6, 1e8, 1e10),
+) -> Study:
+    """Table 3 under the protocol: models x N x procedure, plus sigma_g and time samples."""
+
+    p = _params(params)
+    rows = []
+    for name in ("Model I", "Model II", "Model III"):
+        sys_ = Driveline(p, _model_of(p, name))
+        for N in harmonics:
+            for method in ("natural", "arclength"):
+                v = feasibility(sys_, N, method)
+                rows.append({"study": "paper settings", "model": name,
+                             "sigma_per_m": p.sigma_g if name != "Model III" else np.nan,
+                             **{k: v[k] for k in ("harmonics", "method", "n_time", "accomplished",
+                                                  "omega_bar_reached", "points", "max_residual", "reason")},
+                             "_sweep": v["sweep"]})
+    for name in ("Model I", "Model II"):
+        for s in sigmas:
+            if s == p.sigma_g:
+                continue
+            sys_ = Driveline(p, _model_of(p, name, sigma=s))
+            for N in harmonics:
+                v = feasibility(sys_, N, "arclength")
+                rows.append({"study": "sigma_g", "model": name, "sigma_per_m": s,
+                             **{k: v[k] for k in ("harmonics", "method", "n_time", "accomplished",
+                                                  "omega_bar_reached", "points", "max_residual", "reason")}})
+    # more time samples per period (aliasing of the sharp force grows with N)
+    from .hbm import default_n_time
+
+    for name in ("Model I", "Model III"):
+        sys_ = Driveline(p, _model_of(p, name))
+        for N in harmonics:
+            v = feasibility(sys_, N, "arclength", n_time=4 * default_n_time(N))
+            rows.append({"study": "4x time samples", "model": name,
+                         "sigma_per_m": p.sigma_g if name != "Model III" else np.nan,
+                         **{k: v[k] for k in ("harmonics", "method", "n_time", "accomplished",
+                                              "omega_bar_reached", "points", "max_residual", "reason")}})
+    tab = pd.DataFrame(rows)
+    base = tab[tab["study"] == "paper settings"]
+    diag = failure_diagnosis(p, base)
+
+    def pattern(method):
+        out = {}
+        for (m, N), g in base[base["method"] == method].groupby(["model", "harmonics"]):
+            out[(m, N)] = bool(g["accomplished"].iloc[0])
+        return out
+
+    paper = {(m, N): (N == 6 or m == "Model III") for m in ("Model I", "Model II", "Model III")
+             for N in harmonics}
+    verdicts = []
+    for method in ("natural", "arclength"):
+        pat = pattern(method)
+        agree = sum(pat[k] == paper[k] for k in paper)
+        txt = "; ".join(
+            f"{m.split()[1]}: " + "".join("O" if pat[(m, N)] else "x" for N in harmonics)
+            for m in ("Model I", "Model II", "Model III"))
+        verdicts.append(verdict(
+            f"table3_pattern_{method}",
+            f"{txt} (N = {', '.join(map(str, harmonics))}); {agree} of {len(paper)} cells as in the paper",
+            holds=agree == len(paper),
+            note="O: the sweep accomplished under the protocol; x: not. See the chapter "
+                 "'Why harmonic balance fails' for where and why",
+        ))
+    return Study("table3", {"feasibility": tab.drop(columns=["_sweep"], errors="ignore"),
+                            "diagnosis": diag}, claims_frame(verdicts),
+                 {"protocol": dict(PROTOCOL), "harmonics": list(harmonics), "sigmas": list(sigmas)})
+
+
+#: Table 4 of the paper, eps2 [mm] against N
+PAPER_TABLE4_MM = {6: 1e-7, 8: 1e-3, 10: 2e-3, 12: 3e-3}
+
+
+def table4_min_eps2(
+    params: DrivelineParams | None = None,
+    harmonics: tuple[int, ...] = (6, 8, 10, 12),
+    grid: tuple[float, ...] = (1e-10, 1e-9, 1e-8, 1e-7, 1e-6, 2e-6, 2.6e-6),
+) -> Study:
+    """The smallest feasible eps2 [m] for each N on a log grid (Table 4, Fig. 14b).
+
+    For each N the grid is scanned upwards with the protocol (arclength) and
+    stops at the first feasible eps2. The grid ends below Model III's limit
+    b/(2(n-1)) = 2.63e-6 m for n = 20.
+    """
+    p = _params(params)
+    rows = []
+    for N in harmonics:
+        for e in grid:
+            v = feasibility(Driveline(p, ModelIII(b=p.b, eps2=e, n=p.n)), N, "arclength")
+            rows.append({"harmonics": N, "eps2_m": e, "accomplished": v["accomplished"],
+                         "omega_bar_reached": v["omega_bar_reached"], "reason": v["reason"]})
+            if v["accomplished"]:
+                break
+    scan = pd.DataFrame(rows)
+    best = []
+    for N in harmonics:
+        ok = scan[(scan["harmonics"] == N) & scan["accomplished"]]
+        best.append({"harmonics": N, "eps2_min_m": float(ok["eps2_m"].min()) if len(ok) else np.nan,
+                     "paper_eps2_mm": PAPER_TABLE4_MM.get(N, np.nan),
+                     "paper_valid_for_n20": PAPER_TABLE4_MM.get(N, np.nan) * 1e-3 * (p.n - 1) < 0.5 * p.b})
+    tab = pd.DataFrame(best)
+    rows_v = []
+    for r in tab.itertuples():
+        ours = r.eps2_min_m * 1e3
+        rows_v.append(verdict(
+            f"table4_N{r.harmonics}", float(ours) if np.isfinite(ours) else float("nan"),
+            note=("smallest feasible value on our grid (mm); "
+                  + ("" if r.paper_valid_for_n20 else "the paper's value is outside Model III's range for n = 20; ")
+                  + "grid " + ", ".join(f"{g * 1e3:g}" for g in grid) + " mm"),
+        ))
+    return Study("table4", {"scan": scan, "min_eps2": tab}, claims_frame(rows_v),
+                 {"harmonics": list(harmonics), "grid_m": list(grid), "n": p.n})
+
+
+def fig14_eps2_accuracy(
+    params: DrivelineParams | None = None,
+    harmonics: tuple[int, ...] = (6, 8, 10, 12),
+    ns_points: int = 101,
+) -> Study:
+    """delta1 max/mean/min for each N at its smallest feasible eps2 and at the paper's
+    Table 4 value (Fig. 14a), and the accuracy of each against the NS."""
+    from . import hbm, ns
+
+    p = _params(params)
+    t4 = table4_min_eps2(p, harmonics)
+    mins = dict(zip(t4.frames["min_eps2"]["harmonics"], t4.frames["min_eps2"]["eps2_min_m"]))
+    sys_ns = Driveline(p, ModelIII(b=p.b, eps2=p.eps2, n=p.n))
+    ref = ns.sweep(sys_ns, np.linspace(0.5, 1.5, ns_points), direction="up").to_frame()
+    cases = []
+    for N in harmonics:
+        cases.append((N, mins[N], p.n, "smallest feasible"))
+        e_paper = PAPER_TABLE4_MM[N] * 1e-3
+        n_paper = p.n if (p.n - 1) * e_paper < 0.5 * p.b else 16  # 3e-3 mm needs n <= 16
+        cases.append((N, e_paper, n_paper, "paper's Table 4" + ("" if n_paper == p.n else ", n = 16")))
+    frames, acc = [], []
+    h = 0.5 * p.b
+    for N, e, n, label in cases:
+        if not np.isfinite(e):
+            continue
+        sw = hbm.sweep(Driveline(p, ModelIII(b=p.b, eps2=e, n=n)), (0.5, 1.5), harmonics=N,
+                       stability=False)
+        df = _sweep_frame(sw, f"N={N}, eps2={e * 1e3:g} mm ({label})")
+        frames.append(df)
+        row = {"harmonics": N, "eps2_m": e, "n": n, "which": label, "sweep_complete": sw.success}
+        for col in ("delta1_max", "delta1_min", "delta2_max", "delta2_min"):
+            g = np.interp(ref["omega_bar"], df["omega_bar"], df[col])
+            row[f"err_{col}"] = float(np.max(np.abs(g - ref[col])))
+        acc.append(row)
+    sweep_df = pd.concat(frames, ignore_index=True)
+    acc_df = pd.DataFrame(acc)
+    small = acc_df[acc_df["which"] == "smallest feasible"].set_index("harmonics")
+    paper = acc_df[acc_df["which"].str.startswith("paper")].set_index("harmonics")
+    grow = paper["err_delta1_max"].to_numpy()
+    rows = [verdict(
+        "fig14_discrepancy_grows",
+        "largest |HBM - NS| of delta1_max at the paper's eps2: "
+        + ", ".join(f"N={N}: {v * 1e3:.2f} mrad" for N, v in paper["err_delta1_max"].items())
+        + "; at our smallest feasible eps2: "
+        + ", ".join(f"N={N}: {v * 1e3:.2f} mrad" for N, v in small["err_delta1_max"].items()),
+        holds=bool(grow[-1] > grow[0]),
+        note="the HBM's error against the NS, where the paper compares with N = 6; "
+             "delta2 errors are in the accuracy table (b/2 = 0.05 mm)",
+    )]
+    return Study("fig14", {"sweep": sweep_df, "accuracy": acc_df, "min_eps2": t4.frames["min_eps2"]},
+                 claims_frame(rows), {"harmonics": list(harmonics), "b_m": p.b, "h_m": h})
+
+
+REGISTRY.update({"table3": table3_feasibility, "table4": table4_min_eps2, "fig14": fig14_eps2_accuracy})

@@ -30,3 +30,28 @@ def test_verdicts_are_valid_and_divergences_explained():
     assert verdicts["status"].isin(STATUSES).all()
     differs = verdicts[verdicts["status"] != "reproduced"]
     assert differs["note"].fillna("").str.len().gt(20).all(), differs[["claim", "note"]]
+
+
+def test_quantitative_tolerances_are_applied_as_stated():
+    from driveline.claims import verdict
+
+    # relative: 5 % of 370 N
+    assert verdict("fig10_single_sided_peak", 360.0)["status"] == "reproduced"
+    assert verdict("fig10_single_sided_peak", 340.0)["status"] == "differs"
+    # absolute: 0.01 in omega_bar
+    assert verdict("fig07_impact_band_low", 0.784)["status"] == "reproduced"
+    assert verdict("fig07_impact_band_low", 0.786)["status"] == "differs"
+    # factor: within a factor of two either way, never by an absolute margin
+    assert verdict("table4_N8", 0.0019)["status"] == "reproduced"
+    assert verdict("table4_N8", 0.00051)["status"] == "reproduced"
+    assert verdict("table4_N8", 1e-6)["status"] == "differs"
+    assert verdict("table4_N8", float("nan"))["status"] == "differs"
+
+
+def test_tolerance_text_names_the_kind():
+    from driveline.claims import load_claims
+
+    c = load_claims()
+    assert c["table4_N8"].tolerance_text() == "factor 2 either way"
+    assert c["fig10_single_sided_peak"].tolerance_text() == "5 % (relative)"
+    assert c["fig07_impact_band_low"].tolerance_text() == "0.01 (absolute)"
