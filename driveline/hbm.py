@@ -391,20 +391,8 @@ class HBMResult:
 
     def stats(self) -> dict[str, Any]:
         """The sweep-table columns of this solution (see :func:`driveline.spectra.period_stats`)."""
-        sys_ = self.hb.system
-        th = self.time_history()
-        b = getattr(getattr(sys_, "params", None), "b", None)
-        if b is None or "delta2" not in th:
-            raise ValueError("stats() needs a driveline-like system with delta2 and a backlash b")
-        out = spectra.period_stats(th["delta1"], th["delta2"], th["F_gu"], b)
-        # extremes refined beyond the sampling grid
-        d2min, d2max = self._refined_extremes(1)
-        d1min, d1max = self._refined_extremes(0)
-        out.update(delta2_min=d2min, delta2_max=d2max, delta1_min=d1min, delta1_max=d1max)
-        out["force_max"] = float(sys_.mesh_force(d2max))
-        out["force_min"] = float(sys_.mesh_force(d2min))
-        out["regime"] = spectra.classify_regime(d2min, d2max, b)
-        return out
+        return spectra.solution_stats(self.hb.system, self.time_history(),
+                                      self._refined_extremes(0), self._refined_extremes(1))
 
     def row(self) -> dict[str, Any]:
         """One row of a sweep table."""

@@ -338,19 +338,8 @@ class NSResult:
 
     def stats(self) -> dict[str, Any]:
         """Sweep-table columns (see :func:`driveline.spectra.period_stats`), extremes refined."""
-        sys_ = self.system
-        b = getattr(getattr(sys_, "params", None), "b", None)
-        if b is None:
-            raise ValueError("stats() needs a driveline-like system with delta2 and a backlash b")
-        th = self.time_history()
-        out = spectra.period_stats(th["delta1"], th["delta2"], th["F_gu"], b)
-        d1min, d1max = self.refined_extremes(0)
-        d2min, d2max = self.refined_extremes(1)
-        out.update(delta1_min=d1min, delta1_max=d1max, delta2_min=d2min, delta2_max=d2max)
-        out["force_max"] = float(sys_.mesh_force(d2max))
-        out["force_min"] = float(sys_.mesh_force(d2min))
-        out["regime"] = spectra.classify_regime(d2min, d2max, b)
-        return out
+        return spectra.solution_stats(self.system, self.time_history(),
+                                      self.refined_extremes(0), self.refined_extremes(1))
 
     def row(self) -> dict[str, Any]:
         """One row of a sweep table (``iterations``: periods integrated)."""

@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["REGIMES", "classify_regime", "period_stats", "harmonics_of_samples"]
+__all__ = ["REGIMES", "classify_regime", "period_stats", "solution_stats", "harmonics_of_samples"]
 
 #: the impact regimes, from mildest to worst
 REGIMES = ("no-impact", "single-sided", "double-sided")
@@ -77,6 +77,32 @@ def period_stats(delta1: ArrayLike, delta2: ArrayLike, force: ArrayLike, b: floa
         "force_min": float(f.min()),
     }
     out["regime"] = classify_regime(out["delta2_min"], out["delta2_max"], b)
+    return out
+
+
+def solution_stats(system, history, delta1_extremes: tuple[float, float],
+                   delta2_extremes: tuple[float, float]) -> dict:
+    """Sweep-table columns of one periodic solution, with extremes refined by the solver.
+
+    Parameters
+    ----------
+    system : Driveline-like
+        Needs ``params.b`` and ``mesh_force``.
+    history : DataFrame
+        One period: columns ``delta1``, ``delta2``, ``F_gu``.
+    delta1_extremes, delta2_extremes : (float, float)
+        (min, max), refined between samples by the solver that produced the
+        history; the force extremes follow from them (F_gu is monotone in delta2).
+    """
+    b = getattr(getattr(system, "params", None), "b", None)
+    if b is None or "delta2" not in history:
+        raise ValueError("stats need a driveline-like system with delta2 and a backlash b")
+    out = period_stats(history["delta1"], history["delta2"], history["F_gu"], b)
+    (d1min, d1max), (d2min, d2max) = delta1_extremes, delta2_extremes
+    out.update(delta1_min=d1min, delta1_max=d1max, delta2_min=d2min, delta2_max=d2max)
+    out["force_max"] = float(system.mesh_force(d2max))
+    out["force_min"] = float(system.mesh_force(d2min))
+    out["regime"] = classify_regime(d2min, d2max, b)
     return out
 
 
