@@ -1,6 +1,9 @@
 format: jb-book
 root: intro
 parts:
+  - caption: The result
+    chapters:
+      - file: report
   - caption: The model
     chapters:
       - file: model

@@ -8,7 +8,7 @@ throughout (m, rad, N, N m, kg m^2, s); see each function's docstring.
 from ._paths import REPO_ROOT, results_path
 from .params import DrivelineParams, load_paper_table
 from .smoothing import ExactBacklash, ModelI, ModelII, ModelIII, SmoothingModel
-from . import claims, studies
+from . import claims, report, studies
 from . import continuation, hbm, ns, spectra
 from .system import (
     ClearanceOscillator,

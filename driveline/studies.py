@@ -21,6 +21,7 @@ import pandas as pd
 from scipy.optimize import minimize_scalar
 
 from ._paths import results_path
+from .cache import cached
 from .claims import claims_frame, verdict
 from .params import DrivelineParams
 from .smoothing import (
@@ -503,6 +504,7 @@ def _curve_gap(a: pd.DataFrame, b: pd.DataFrame, col: str) -> float:
     return float(np.max(np.abs(ya - yb)))
 
 
+@cached
 def fig07_model_sweeps(
     params: DrivelineParams | None = None,
     harmonics: int = 6,
@@ -612,6 +614,7 @@ def contact_loss_eps2(
     return pd.DataFrame(rows)
 
 
+@cached
 def fig13_eps2_effect(
     params: DrivelineParams | None = None,
     eps2_values: tuple[float, ...] = (1e-8, 5e-8, 1e-7),
@@ -886,6 +889,7 @@ REGISTRY.update({"fig08": fig08_hbm_vs_ns, "fig09": fig09_time_histories, "fig10
                  "fig11": fig11_spectra_delta2, "fig12": fig12_spectra_force})
 
 
+@cached
 def ns_accuracy(
     params: DrivelineParams | None = None,
     omega_bars: tuple[float, ...] = (0.825, 1.0),
@@ -1048,6 +1052,7 @@ def failure_diagnosis(p: DrivelineParams, table: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(out)
 
 
+@cached
 def table3_feasibility(
     params: DrivelineParams | None = None,
     harmonics: tuple[int, ...] = (6, 8, 10, 12),
@@ -1123,6 +1128,7 @@ def table3_feasibility(
 PAPER_TABLE4_MM = {6: 1e-7, 8: 1e-3, 10: 2e-3, 12: 3e-3}
 
 
+@cached
 def table4_min_eps2(
     params: DrivelineParams | None = None,
     harmonics: tuple[int, ...] = (6, 8, 10, 12),
@@ -1164,6 +1170,7 @@ def table4_min_eps2(
                  {"harmonics": list(harmonics), "grid_m": list(grid), "n": p.n})
 
 
+@cached
 def fig14_eps2_accuracy(
     params: DrivelineParams | None = None,
     harmonics: tuple[int, ...] = (6, 8, 10, 12),

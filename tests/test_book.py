@@ -32,7 +32,7 @@ def _toc_files() -> list[str]:
 
 
 def _build(src: Path, out: Path, results: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results))
+    env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results), DRIVELINE_CACHE="0")
     return subprocess.run(
         [*JB, "build", str(src), "--all", "--path-output", str(out), "--warningiserror", "--nitpick",
          "--keep-going"],
@@ -141,3 +141,67 @@ def test_a_failing_cell_fails_the_build(tmp_path):
     res = _build(src, tmp_path / "out", tmp_path / "results")
     assert res.returncode != 0
     assert "ZeroDivisionError" in res.stdout + res.stderr
+
+
+# --------------------------------------------------------------------------
+# the site as a reader sees it: headless Chromium
+# --------------------------------------------------------------------------
+def _ensure_chromium() -> None:
+    """Install Debian's chromium and chromium-driver when absent (the tests run as root)."""
+    if shutil.which("chromium") and shutil.which("chromedriver"):
+        return
+    env = dict(os.environ, DEBIAN_FRONTEND="noninteractive")
+    subprocess.run(["apt-get", "update", "-q"], check=True, env=env, capture_output=True)
+    subprocess.run(["apt-get", "install", "-y", "-q", "chromium", "chromium-driver"], check=True,
+                   env=env, capture_output=True)
+
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    _ensure_chromium()
+    from selenium import webdriver
+    from selenium.webdriver.chrome.service import Service
+
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = shutil.which("chromium")
+    for flag in ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--window-size=1280,1600",
+                 f"--user-data-dir={tmp_path_factory.mktemp('chromium-profile')}"):
+        opts.add_argument(flag)
+    driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=opts)
+    driver.set_page_load_timeout(60)
+    yield driver
+    driver.quit()
+
+
+def test_every_page_in_a_real_browser(built, browser):
+    from urllib.parse import unquote, urlparse
+
+    html = built / "out" / "_build" / "html"
+    shots = REPO_ROOT / "book" / "_build" / "screenshots"
+    shots.mkdir(parents=True, exist_ok=True)
+    images_seen = 0
+    for name in _toc_files():
+        page = html / f"{name}.html"
+        browser.get(page.as_uri())
+        browser.execute_script("return document.readyState")
+        imgs = browser.execute_script(
+            "return Array.from(document.images).map(i => [i.getAttribute('src'), i.complete, i.naturalWidth])")
+        broken = [src for src, complete, width in imgs if not (complete and width > 0)]
+        assert not broken, f"{name}: images that did not load: {broken}"
+        images_seen += len(imgs)
+        errors = browser.execute_script(
+            "return document.querySelectorAll('.output.traceback, .output.stderr, .output.error').length")
+        assert errors == 0, f"{name}: {errors} cells show an error or a traceback"
+        links = browser.execute_script("return Array.from(document.links).map(a => a.href)")
+        for href in links:
+            u = urlparse(href)
+            if u.scheme != "file":
+                continue
+            target = Path(unquote(u.path))
+            assert target.exists(), f"{name}: internal link to {target.name} does not resolve"
+        if name in ("report", "fig10_mesh_force"):
+            browser.save_screenshot(str(shots / f"{name}.png"))
+    assert images_seen >= 15
+    assert (shots / "report.png").stat().st_size > 10_000

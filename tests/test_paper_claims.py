@@ -55,3 +55,24 @@ def test_tolerance_text_names_the_kind():
     assert c["table4_N8"].tolerance_text() == "factor 2 either way"
     assert c["fig10_single_sided_peak"].tolerance_text() == "5 % (relative)"
     assert c["fig07_impact_band_low"].tolerance_text() == "0.01 (absolute)"
+
+
+def test_report_covers_every_claim_and_links_a_chapter():
+    from driveline.report import reproduction_table
+
+    t = reproduction_table()
+    assert len(t) == len(load_claims())
+    assert (t["status"] != "not checked").all(), t[t["status"] == "not checked"]["statement"].tolist()
+    toc = (REPO_ROOT / "book" / "_toc.yml").read_text()
+    for ch in t["chapter"]:
+        assert f"file: {ch}" in toc
+
+
+def test_readme_lists_every_figure_chapter():
+    from driveline.report import figure_table
+
+    readme = (REPO_ROOT / "README.md").read_text()
+    ft = figure_table()
+    assert ft["in_book"].all()
+    for nb in ft["notebook"]:
+        assert f"`{nb}`" in readme, f"README's table lacks {nb}"

@@ -1,0 +1,111 @@
+"""A results cache for the heavy studies, keyed so that it never serves a stale result.
+
+The key hashes the study's name, its arguments, the source of every module of
+the ``driveline`` package, the parameter and claims files, and the versions of
+numpy, scipy, numba and pandas: a change to any of them is a different key,
+so it recomputes. An entry is written to a temporary file and moved into
+place (atomic on POSIX: an interrupted write leaves no half-written entry
+under the key), and stores a checksum of its payload: an entry that does not
+unpickle or whose checksum does not match is discarded and recomputed.
+
+The cache lives in ``.cache/studies/`` of the repository. Set
+``DRIVELINE_CACHE=0`` to bypass it (the test suite and ``python -m driveline
+check`` do, so that the regeneration check really recomputes).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import os
+import pickle
+import tempfile
+from pathlib import Path
+from typing import Any, Callable
+
+from ._paths import DATA_DIR, REPO_ROOT
+
+__all__ = ["cached", "cache_dir", "key_for", "source_hash", "enabled"]
+
+PACKAGE = Path(__file__).resolve().parent
+
+
+def enabled() -> bool:
+    """False when ``DRIVELINE_CACHE`` is set to 0 (or "no", "off", "false")."""
+    return os.environ.get("DRIVELINE_CACHE", "1").lower() not in ("0", "no", "off", "false")
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("DRIVELINE_CACHE_DIR", REPO_ROOT / ".cache" / "studies"))
+
+
+def source_hash() -> str:
+    """Hash of the library's source and of the paper's data files."""
+    h = hashlib.sha256()
+    files = sorted(PACKAGE.glob("*.py")) + sorted((DATA_DIR / "paper").glob("*.toml"))
+    for f in files:
+        h.update(f.name.encode())
+        h.update(f.read_bytes())
+    import numba
+    import numpy
+    import pandas
+    import scipy
+
+    for mod in (numpy, scipy, numba, pandas):
+        h.update(f"{mod.__name__}={mod.__version__}".encode())
+    return h.hexdigest()
+
+
+def key_for(name: str, args: tuple, kwargs: dict) -> str:
+    h = hashlib.sha256()
+    h.update(name.encode())
+    h.update(repr(args).encode())
+    h.update(repr(sorted(kwargs.items())).encode())
+    h.update(source_hash().encode())
+    return h.hexdigest()[:32]
+
+
+def _load(path: Path, key: str) -> tuple[bool, Any]:
+    try:
+        with open(path, "rb") as fh:
+            stored_key, digest, payload = pickle.load(fh)
+        if stored_key != key or hashlib.sha256(payload).hexdigest() != digest:
+            return False, None
+        return True, pickle.loads(payload)
+    except Exception:  # corrupt, truncated, or written by another version: recompute
+        return False, None
+
+
+def _store(path: Path, key: str, value: Any) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    payload = pickle.dumps(value, protocol=pickle.HIGHEST_PROTOCOL)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            pickle.dump((key, hashlib.sha256(payload).hexdigest(), payload), fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+
+
+def cached(fn: Callable) -> Callable:
+    """Decorator: serve ``fn(*args, **kwargs)`` from the cache when the key matches."""
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if not enabled():
+            return fn(*args, **kwargs)
+        key = key_for(f"{fn.__module__}.{fn.__qualname__}", args, kwargs)
+        path = cache_dir() / f"{fn.__name__}-{key}.pkl"
+        ok, value = _load(path, key)
+        if ok:
+            return value
+        value = fn(*args, **kwargs)
+        _store(path, key, value)
+        return value
+
+    wrapper.uncached = fn  # type: ignore[attr-defined]
+    return wrapper
