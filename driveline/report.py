@@ -87,7 +87,8 @@ def styled(table: pd.DataFrame):
 
     for col in ("statement", "where", "paper", "ours", "tolerance"):
         t[col] = t[col].astype(str).map(html.escape)
-    t["chapter"] = t["chapter"].map(lambda c: f'<a href="{c}.html">{c}</a>' if c else "")
+    label = {v[0]: v[1] for v in CHAPTERS.values()}
+    t["chapter"] = t["chapter"].map(lambda c: f'<a href="{c}.html">{label.get(c, c)}</a>' if c else "")
     return (t.style.hide(axis="index")
             .map(lambda s: f"background-color: {colours.get(s, '')}", subset=["status"]))
 

@@ -203,5 +203,9 @@ def test_every_page_in_a_real_browser(built, browser):
             assert target.exists(), f"{name}: internal link to {target.name} does not resolve"
         if name in ("report", "fig10_mesh_force"):
             browser.save_screenshot(str(shots / f"{name}.png"))
-    assert images_seen >= 15
+    # every chapter that draws a figure showed it
+    drawing = [n for n in _toc_files() if (BOOK / f"{n}.ipynb").exists()
+               and "plotting.fig" in (BOOK / f"{n}.ipynb").read_text()
+               or n == "ns_method"]
+    assert images_seen >= len(drawing) > 10
     assert (shots / "report.png").stat().st_size > 10_000
