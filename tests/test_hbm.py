@@ -55,13 +55,8 @@ def test_jacobians_against_finite_differences(p, make, nu):
     np.testing.assert_allclose(da, fda, rtol=1e-6, atol=1e-12)
 
 
-def test_linear_system_matches_exact_response():
-    M = np.array([[2.0, 0.1], [0.1, 1.0]])
-    C = np.array([[0.2, -0.1], [-0.1, 0.1]])
-    K = np.array([[3.0, -1.0], [-1.0, 2.0]])
-    ex = dl.Excitation(mean=np.array([1.0, 0.5]),
-                       harmonics={1: np.array([1.0 + 0.5j, 0.0]), 3: np.array([0.0, 0.2j])})
-    lin = dl.LinearSystem(M, C, K, ex, omega_ref=1.0)
+def test_linear_system_matches_exact_response(linear2):
+    lin = linear2
     for w in (0.4, 1.1, 2.5):
         sol = hbm.solve(lin, w, harmonics=4, stability=False)
         assert sol.success

@@ -18,17 +18,8 @@ def drv(p):
     return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
 
 
-def linear_system():
-    M = np.array([[2.0, 0.1], [0.1, 1.0]])
-    C = np.array([[0.2, -0.1], [-0.1, 0.1]])
-    K = np.array([[3.0, -1.0], [-1.0, 2.0]])
-    ex = dl.Excitation(mean=np.array([1.0, 0.5]),
-                       harmonics={1: np.array([1.0 + 0.5j, 0.0]), 3: np.array([0.0, 0.2j])})
-    return dl.LinearSystem(M, C, K, ex, omega_ref=1.0)
-
-
-def test_linear_system_against_its_analytic_steady_state():
-    lin = linear_system()
+def test_linear_system_against_its_analytic_steady_state(linear2):
+    lin = linear2
     w = 1.1
     r = ns.steady_state(lin, w, steps_per_period=2048, rtol=1e-11)
     assert r.success, r.message

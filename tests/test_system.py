@@ -163,13 +163,9 @@ def test_driveline_rejects_bad_input(p):
         s.nonlinear_force(np.zeros(4))
 
 
-def test_linear_system_harmonic_response_solves_the_ode():
-    M = np.array([[2.0, 0.1], [0.1, 1.0]])
-    C = np.array([[0.2, -0.1], [-0.1, 0.1]])
-    K = np.array([[3.0, -1.0], [-1.0, 2.0]])
-    ex = dl.Excitation(mean=np.array([1.0, 0.5]),
-                       harmonics={1: np.array([1.0 + 0.5j, 0.0]), 3: np.array([0.0, 0.2j])})
-    lin = dl.LinearSystem(M, C, K, ex)
+def test_linear_system_harmonic_response_solves_the_ode(linear2):
+    lin = linear2
+    M, C, K, ex = lin.M, lin.C, lin.K, lin.excitation
     w = 1.3
     X = lin.harmonic_response(w)
     t = np.linspace(0, 2 * np.pi / w, 17)
