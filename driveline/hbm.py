@@ -494,14 +494,16 @@ def solve(
                        counters=counters)
     path = pseudo_arclength(fun, static.x, 0.0, (0.0, 1.0), tol=tol, h0=0.05, h_max=0.2,
                             max_steps=2000)
+    # the continuation evaluates residual and Jacobian together
     it = counters[0] + static.iterations + path.iterations
     nf = counters[1] + static.nfev + path.nfev
+    nj = counters[2] + static.njev + path.nfev
     if path.reached_end:
         end = newton(f, path.u[-1], tol, max_iter)
-        return _result(hb, end.x, omega_bar, end, stability, counters=(it, nf, nf))
+        return _result(hb, end.x, omega_bar, end, stability, counters=(it, nf, nj))
     return _result(hb, path.u[-1], omega_bar, nres, stability, status=5,
                    message=f"homotopy did not reach full amplitude: {path.message}",
-                   counters=(it, nf, nf))
+                   counters=(it, nf, nj))
 
 
 @dataclass

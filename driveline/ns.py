@@ -327,8 +327,8 @@ class NSResult:
                 a = 6 * x0 + 3 * v0 - 6 * x1 + 3 * v1
                 b = -6 * x0 - 4 * v0 + 6 * x1 - 2 * v1
                 c = v0
-                roots = np.roots([a, b, c]) if abs(a) > 1e-300 else np.array([-c / b]) if b else []
-                for s in np.real(roots[np.isreal(roots)]) if len(roots) else []:
+                roots = np.roots([a, b, c])  # leading zeros are dropped: linear or no root
+                for s in roots[np.isreal(roots)].real:
                     if 0 <= s <= 1:
                         p = ((2 * s**3 - 3 * s**2 + 1) * x0 + (s**3 - 2 * s**2 + s) * v0
                              + (-2 * s**3 + 3 * s**2) * x1 + (s**3 - s**2) * v1)

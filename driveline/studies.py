@@ -1035,7 +1035,7 @@ def failure_diagnosis(p: DrivelineParams, table: pd.DataFrame) -> pd.DataFrame:
         dist = float(np.min(np.abs(np.abs(X) - h)))
         spacing = float(np.max(np.abs(np.diff(np.append(X, X[0])))))
         s = hb.hill_exponents(z, last.omega_bar)
-        nsr = ns.steady_state(sys_ := hb.system, last.omega_bar)  # noqa: F841
+        nsr = ns.steady_state(hb.system, last.omega_bar)
         nst = nsr.stats() if nsr.success else {}
         out.append({
             "model": r["model"], "harmonics": r["harmonics"], "omega_bar": last.omega_bar,
