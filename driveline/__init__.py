@@ -6,7 +6,8 @@ throughout (m, rad, N, N m, kg m^2, s); see each function's docstring.
 
 Layers (imports go from a layer to the ones below it only):
 
-* core: ``params``, ``smoothing``, ``_kernels``, ``system``;
+* core: ``params``, ``smoothing``, ``_kernels``, ``system``, ``assembly``
+  (systems from components; the paper's ``Driveline``), ``systemfile``;
 * ``response``: any periodic solution -> time histories, statistics, tables;
 * solvers: ``linear``, ``continuation``, ``hbm``, ``ns`` (siblings: neither
   imports the other);
@@ -17,10 +18,9 @@ Layers (imports go from a layer to the ones below it only):
 
 from ._paths import REPO_ROOT, results_path
 from .params import DrivelineParams, load_paper_table
-from .smoothing import Cubic, ExactBacklash, ForceLaw, ModelI, ModelII, ModelIII, SmoothingModel
+from .smoothing import Cubic, ExactBacklash, ForceLaw, ModelI, ModelII, ModelIII, OneSidedContact, SmoothingModel
 from .system import (
     ClearanceOscillator,
-    Driveline,
     DuffingOscillator,
     Excitation,
     LinearSystem,
@@ -28,6 +28,18 @@ from .system import (
     NonlinearElement,
     Output,
     System,
+)
+from .assembly import (
+    AssembledSystem,
+    Assembly,
+    Clearance,
+    Contact,
+    Drag,
+    Driveline,
+    Inertia,
+    Load,
+    Mesh,
+    Shaft,
 )
 from . import response, linear, continuation, hbm, ns, exact, spectra
 from . import claims, studies, report
@@ -46,6 +58,7 @@ __all__ = [
     "ModelII",
     "ModelIII",
     "Cubic",
+    "OneSidedContact",
     "Excitation",
     "NonlinearElement",
     "Output",
@@ -55,4 +68,13 @@ __all__ = [
     "ClearanceOscillator",
     "DuffingOscillator",
     "LinearSystem",
+    "Assembly",
+    "AssembledSystem",
+    "Inertia",
+    "Shaft",
+    "Mesh",
+    "Contact",
+    "Clearance",
+    "Drag",
+    "Load",
 ]

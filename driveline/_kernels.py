@@ -23,6 +23,7 @@ POLY = 3           # Model III, Eq. (8):  (h, eps2, n, -)
 POLY_SWITCHED = 4  # Model III, Eq. (9c): (h, eps2, n, sigma)
 CUBIC = 5          # f = x^3 (Duffing test system): (-, -, -, -)
 NONE = 6           # f = 0 (linear systems)
+ONE_SIDED = 7      # a spring past a gap on one side: (gap, side = +1 or -1, -, -)
 
 STEP_TANH = 0
 STEP_ARCTAN = 1
@@ -119,6 +120,13 @@ def backlash(kind, r, p0, p1, p2, p3):
         return _poly_switched(r, p0, p1, int(p2), p3)
     if kind == CUBIC:
         return r * r * r, 3.0 * r * r
+    if kind == ONE_SIDED:
+        if p1 > 0.0:
+            if r >= p0:
+                return r - p0, 1.0
+        elif r <= -p0:
+            return r + p0, 1.0
+        return 0.0, 0.0
     return 0.0, 0.0
 
 

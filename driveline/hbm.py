@@ -538,12 +538,9 @@ def _stability_of(hb: HarmonicBalance, out: HBMResult) -> None:
 
 
 def _kinked(system: MechanicalSystem) -> bool:
-    """True when a backlash law of the system switches over less than 1/1000 of its clearance."""
-    for e in system.elements:
-        h, w = e.law.half_gap, getattr(e.law, "switch_width", None)
-        if h is not None and w is not None and w < 1e-3 * h:
-            return True
-    return False
+    """True when a law of the system is kinked (its slope jumps, or switches over less than
+    1/1000 of its clearance: :attr:`ForceLaw.kinked`)."""
+    return any(e.law.kinked for e in system.elements)
 
 
 def _margin(out: HBMResult) -> float:

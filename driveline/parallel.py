@@ -22,7 +22,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from . import _validate as _v
 
-__all__ = ["workers", "local_executor", "run"]
+__all__ = ["workers", "local_executor", "dask_executor", "run"]
 
 
 def workers() -> int:
@@ -48,8 +48,44 @@ def local_executor(max_workers: int | None = None) -> Iterator[Executor | None]:
         yield ex
 
 
+@contextmanager
+def dask_executor(address: str | None = None, n_workers: int | None = None) -> Iterator[Executor]:
+    """The executor of a Dask ``distributed`` cluster.
+
+    Parameters
+    ----------
+    address : str, optional
+        A scheduler's address (``"tcp://host:8786"``) to connect to; None
+        starts a ``LocalCluster`` of ``n_workers`` single-threaded worker
+        processes (default :func:`workers`) for the duration of the block.
+    n_workers : int, optional
+        Workers of the local cluster (ignored with an address).
+
+    Yields
+    ------
+    concurrent.futures.Executor
+        ``client.get_executor(pure=False)``: what :func:`run` takes. Not
+        pure: Dask would otherwise hand back the stored result of an
+        identical earlier call instead of computing it, as no other executor
+        does (and a benchmark would time the lookup).
+    """
+    from dask.distributed import Client, LocalCluster
+
+    if address is not None:
+        if not isinstance(address, str) or "://" not in address:
+            _v.fail("address", "a scheduler address such as 'tcp://127.0.0.1:8786'", address)
+        with Client(address) as client:
+            yield client.get_executor(pure=False)
+        return
+    n = workers() if n_workers is None else _v.integer("n_workers", n_workers, 1)
+    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
+            Client(cluster) as client:
+        yield client.get_executor(pure=False)
+
+
 def run(fn: Callable[..., Any], tasks: Sequence[tuple] | Iterable[tuple], executor: Executor | None = None,
-        progress: Callable[[int, int], None] | None = None, cost: Sequence[float] | None = None) -> list[Any]:
+        progress: Callable[[int, int], None] | None = None, cost: Sequence[float] | None = None,
+        on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
     """``[fn(*t) for t in tasks]``, through ``executor`` when one is given.
 
     Parameters
@@ -67,6 +103,9 @@ def run(fn: Callable[..., Any], tasks: Sequence[tuple] | Iterable[tuple], execut
         An estimate of each task's cost: the tasks are started dearest first,
         so that a pool stays busy to the end (the results keep the order of
         ``tasks``).
+    on_result : callable, optional
+        Called with (index of the task, its result) as each result arrives,
+        before ``progress`` (to write it at once, for example).
 
     Returns
     -------
@@ -81,6 +120,8 @@ def run(fn: Callable[..., Any], tasks: Sequence[tuple] | Iterable[tuple], execut
     if executor is None:
         for done, i in enumerate(order, start=1):
             out[i] = fn(*tasks[i])
+            if on_result is not None:
+                on_result(i, out[i])
             if progress is not None:
                 progress(done, len(tasks))
         return out
@@ -88,7 +129,10 @@ def run(fn: Callable[..., Any], tasks: Sequence[tuple] | Iterable[tuple], execut
     from concurrent.futures import as_completed
 
     for done, f in enumerate(as_completed(futures), start=1):
-        out[futures[f]] = f.result()
+        i = futures[f]
+        out[i] = f.result()
+        if on_result is not None:
+            on_result(i, out[i])
         if progress is not None:
             progress(done, len(tasks))
     return out

@@ -21,6 +21,10 @@ ModelIII          Eqs. (8-9)  polynomial of order n between B1 and B2; Eq. (8)
                               piecewise (``sigma=None``) or Eq. (9c) with tanh
                               switches of steepness ``sigma``
 ================  ==========  =====================================================
+
+Beside the backlash models: :class:`OneSidedContact` (a spring that acts
+only past a gap on one side, piecewise linear) and :class:`Cubic` (the
+Duffing test law).
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ __all__ = [
     "ForceLaw",
     "SmoothingModel",
     "Cubic",
+    "OneSidedContact",
     "ExactBacklash",
     "ModelI",
     "ModelII",
@@ -111,6 +116,12 @@ class ForceLaw(ABC):
         """Half the clearance [m] of a backlash law (contact at +-half_gap); None otherwise."""
         return None
 
+    @property
+    def kinked(self) -> bool:
+        """True when the law's slope jumps (or switches over less than 1/1000 of its clearance):
+        the harmonic balance then evaluates Hill's stability at every point."""
+        return False
+
     def pieces(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
         """``(breakpoints, slopes, offsets)`` of a piecewise-linear law: on the i-th interval
         between the sorted breakpoints, ``g(w) = slopes[i] w + offsets[i]``.
@@ -160,6 +171,10 @@ class SmoothingModel(ForceLaw):
         """Width [m] over which the model's stiffness changes from 0 to k_g at a contact point."""
         return 0.0
 
+    @property
+    def kinked(self) -> bool:
+        return self.switch_width < 1e-3 * self.half_gap
+
 
 @dataclass(frozen=True)
 class Cubic(ForceLaw):
@@ -171,6 +186,44 @@ class Cubic(ForceLaw):
     @property
     def kernel(self) -> tuple[int, NDArray[np.float64]]:
         return _k.CUBIC, np.zeros(4)
+
+
+@dataclass(frozen=True)
+class OneSidedContact(ForceLaw):
+    """A spring that acts only past a gap, on one side: ``g(w) = w - gap`` for ``w > gap``
+    (``side = +1``) or ``g(w) = w + gap`` for ``w < -gap`` (``side = -1``), 0 otherwise.
+
+    Parameters
+    ----------
+    gap : float
+        The free travel before contact [the deflection's unit] (>= 0).
+    side : {+1, -1}
+        Which way the deflection closes the gap.
+    """
+
+    gap: float
+    side: int = 1
+    key = "contact"
+    label = "one-sided contact"
+
+    def __post_init__(self) -> None:
+        _v.real("gap", self.gap, nonnegative=True)
+        if self.side not in (1, -1):
+            _v.fail("side", "+1 or -1 (the direction in which the deflection closes the gap)", self.side)
+
+    @property
+    def kernel(self) -> tuple[int, NDArray[np.float64]]:
+        return _k.ONE_SIDED, _params(self.gap, float(self.side))
+
+    @property
+    def kinked(self) -> bool:
+        return True
+
+    def pieces(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """Free (0) and in contact (slope 1), on the side of ``side``."""
+        if self.side > 0:
+            return np.array([self.gap]), np.array([0.0, 1.0]), np.array([0.0, -self.gap])
+        return np.array([-self.gap]), np.array([1.0, 0.0]), np.array([self.gap, 0.0])
 
 
 def _params(*values: float) -> NDArray[np.float64]:

@@ -20,10 +20,11 @@ members and nothing else. A system also names its **outputs**
 each element, with units and the statistics a sweep table shows), from which
 :mod:`driveline.response` builds time histories and tables for any solver.
 
-Systems here: :class:`Driveline` (the paper's 4-DOF driveline reduced exactly
-to relative coordinates), :class:`ClearanceOscillator`,
-:class:`DuffingOscillator` and :class:`LinearSystem`; all derive from
-:class:`System`, which implements the element sums once.
+Systems here: :class:`ClearanceOscillator`, :class:`DuffingOscillator` and
+:class:`LinearSystem`; all derive from :class:`System`, which implements the
+element sums once. Systems assembled from components (inertias, shafts,
+meshes, contacts), the paper's :class:`~driveline.assembly.Driveline` among
+them, are in :mod:`driveline.assembly`.
 """
 
 from __future__ import annotations
@@ -32,12 +33,10 @@ from dataclasses import dataclass, field
 from typing import Mapping, Protocol, runtime_checkable
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as _v
-from .params import DrivelineParams
-from .smoothing import Cubic, ForceLaw, ModelIII, SmoothingModel
+from .smoothing import Cubic, ForceLaw, SmoothingModel
 
 __all__ = [
     "Excitation",
@@ -45,7 +44,6 @@ __all__ = [
     "Output",
     "MechanicalSystem",
     "System",
-    "Driveline",
     "ClearanceOscillator",
     "DuffingOscillator",
     "LinearSystem",
@@ -377,253 +375,6 @@ class System:
     def x_ref(self) -> NDArray[np.float64]:
         """Static reference state of the linearised guess (default 0)."""
         return np.zeros(self.ndof)
-
-
-class Driveline(System):
-    """The paper's 4-DOF driveline (Eq. 1) in relative coordinates.
-
-    The absolute angles theta = (theta_f, theta_ie, theta_ou, theta_ve) [rad]
-    are written as ``theta = T y`` with ``y = (delta1, delta2, delta3, q)``:
-    delta1 = theta_f - theta_ie [rad], delta2 = rho_u = R_iu theta_ie +
-    R_ou theta_ou [m], delta3 = theta_ie - theta_ve [rad], and q = theta_ie
-    the rigid-body coordinate. The fourth column of T is the rigid-body mode
-    (K and C annihilate it, the mesh force does no work on it), so the q
-    equation only sets the rigid-body acceleration; eliminating q exactly
-    (a Schur complement of the transformed mass matrix) gives the 3-DOF system
-    solved here. The imbalance of Eq. (3) (0.12 N m) only accelerates the rigid
-    body and enters the reduced equations as a constant inertial load.
-
-    Parameters
-    ----------
-    params : DrivelineParams
-        The physical parameters (SI), the one source of b, sigma_g, eps2 and n.
-    backlash : SmoothingModel or model class, optional
-        The backlash model of the mesh. Default: Model III built from the
-        parameters (``params.smoothing_model(ModelIII)``, the paper's working
-        model). A class (``dl.ModelI``) is built from the parameters the same
-        way. A model instance must agree with the parameters (its ``b``, and
-        ``sigma``, ``eps2``, ``n`` where it has them); a contradiction is a
-        ``ValueError`` naming both values.
-
-    Attributes
-    ----------
-    M, C, K : ndarray, shape (3, 3)
-        Reduced mass, damping and stiffness; rows/columns in the order
-        (delta1 [rad], delta2 [m], delta3 [rad]). K holds k_f and k_ve only;
-        the mesh stiffness is the nonlinear element ``"mesh"``.
-    excitation : Excitation
-        Reduced generalised force (engine torque, drag torques, and the
-        inertial load of the rigid-body acceleration).
-    omega_ref : float
-        ``2 pi f_N`` [rad/s].
-    """
-
-    dof_names = ("delta1", "delta2", "delta3")
-    dof_units = ("rad", "m", "rad")
-
-    def __init__(self, params: DrivelineParams, backlash: SmoothingModel | type | None = None) -> None:
-        if not isinstance(params, DrivelineParams):
-            _v.fail("params", "a DrivelineParams", type(params).__name__,
-                    "use dl.DrivelineParams.paper() or its replace()")
-        if backlash is None:
-            backlash = params.smoothing_model(ModelIII)
-        elif isinstance(backlash, type):
-            backlash = params.smoothing_model(backlash)
-        if not isinstance(backlash, SmoothingModel):
-            _v.fail("backlash", "a backlash model (dl.ModelIII, dl.ModelI, dl.ModelII, dl.ExactBacklash) "
-                    "or one of those classes", backlash,
-                    "the solvers evaluate the mesh through the model's compiled kernel")
-        conflicts = params.model_conflicts(backlash)
-        if conflicts:
-            raise ValueError(
-                "; ".join(conflicts) + ": parameters have one source; build the model from them, "
-                f"e.g. Driveline(p.replace(...), dl.{type(backlash).__name__})")
-        self.params = params
-        self.backlash = backlash
-        self.omega_ref = params.omega_N
-        p = params
-        # theta = T y, y = (delta1, delta2, delta3, q)
-        T = np.array(
-            [
-                [1.0, 0.0, 0.0, 1.0],
-                [0.0, 0.0, 0.0, 1.0],
-                [0.0, 1.0 / p.R_ou, 0.0, -p.R_iu / p.R_ou],
-                [0.0, 0.0, -1.0, 1.0],
-            ]
-        )
-        self.T = T
-        M4, C4, K4 = self.full_matrices()
-        Mt, Ct, Kt = T.T @ M4 @ T, T.T @ C4 @ T, T.T @ K4 @ T
-        # the rigid-body column must be annihilated exactly (up to rounding)
-        assert np.allclose(Ct[:, 3], 0.0, atol=1e-9 * np.abs(Ct).max())
-        assert np.allclose(Kt[:, 3], 0.0, atol=1e-9 * np.abs(Kt).max())
-        Mrr, Mrq, Mqq = Mt[:3, :3], Mt[:3, 3], Mt[3, 3]
-        self._Mrq_over_Mqq = Mrq / Mqq
-        self.M = Mrr - np.outer(Mrq, Mrq) / Mqq
-        self.C = Ct[:3, :3].copy()
-        self.K = Kt[:3, :3].copy()
-        # generalised forces: Q = T^T (T_E(t) - drag)
-        drag = np.array([0.0, p.T_Di, -p.T_Du, p.T_Dve])
-        engine_mean = np.array([p.T_m, 0.0, 0.0, 0.0])
-        engine_1 = np.array([p.T_p1 * np.exp(1j * p.phi_p1), 0.0, 0.0, 0.0])
-        self.excitation = Excitation(
-            mean=self._reduce_force(T.T @ (engine_mean - drag)),
-            harmonics={1: self._reduce_force(T.T @ engine_1)} if p.T_p1 > 0 else {},
-        )
-        self.elements = (NonlinearElement("mesh", np.array([0.0, 1.0, 0.0]), p.k_g, backlash,
-                                          deflection_unit="m", force_name="F_gu", force_unit="N"),)
-        self._finish()
-
-    @property
-    def outputs(self) -> tuple[Output, ...]:
-        """delta1 (max, mean, min), delta2 (max, mean, min, RMS), delta3, and F_gu (max, min as ``force_*``)."""
-        e = np.eye(3)
-        return (
-            Output("delta1", "rad", combination=e[0], statistics=("max", "mean", "min")),
-            Output("delta2", "m", combination=e[1]),
-            Output("delta3", "rad", combination=e[2], statistics=()),
-            Output("F_gu", "N", element=0, statistics=("max", "min"), stem="force"),
-        )
-
-    @property
-    def x_ref(self) -> NDArray[np.float64]:
-        """Static state with the gear pressed on its driving flank [rad, m, rad].
-
-        The solution of the mean load with the mesh linearised as
-        k_g (rho - b/2); the HBM starts its linearised guess from it.
-        """
-        K = self.linear_stiffness(engaged=True)
-        rhs = self.excitation.mean.copy()
-        rhs[1] += self.params.k_g * 0.5 * self.params.b
-        return np.linalg.solve(K, rhs)
-
-    @property
-    def x_scale(self) -> NDArray[np.float64]:
-        """Characteristic size of each coordinate [rad, m, rad], used to scale the unknowns."""
-        p = self.params
-        return np.array(
-            [max(abs(self.excitation.mean[0]) / p.k_f, 1e-3), 0.5 * p.b,
-             max(abs(self.excitation.mean[2]) / p.k_ve, 1e-3)]
-        )
-
-    def _reduce_force(self, Q: NDArray) -> NDArray:
-        """Eliminate the rigid-body equation: Q_r - (M_rq / M_qq) Q_q."""
-        return Q[:3] - self._Mrq_over_Mqq * Q[3]
-
-    # -- the full model of Eq. (1) -------------------------------------------
-    def full_matrices(self) -> tuple[NDArray, NDArray, NDArray]:
-        """M, C, K of Eq. (1b-1d) in absolute coordinates (4x4, SI)."""
-        p = self.params
-        M = np.diag([p.I_f, p.I_ie, p.I_ou, p.I_ve])
-        cf, cve, cg = p.cf, p.cve, p.cg
-        C = np.array(
-            [
-                [cf, -cf, 0.0, 0.0],
-                [-cf, cf + cg * p.R_iu**2 + cve, cg * p.R_iu * p.R_ou, -cve],
-                [0.0, cg * p.R_iu * p.R_ou, cg * p.R_ou**2, 0.0],
-                [0.0, -cve, 0.0, cve],
-            ]
-        )
-        K = np.array(
-            [
-                [p.k_f, -p.k_f, 0.0, 0.0],
-                [-p.k_f, p.k_f + p.k_ve, 0.0, -p.k_ve],
-                [0.0, 0.0, 0.0, 0.0],
-                [0.0, -p.k_ve, 0.0, p.k_ve],
-            ]
-        )
-        return M, C, K
-
-    def full_nonlinear_force(self, theta: ArrayLike) -> NDArray[np.float64]:
-        """f_n(theta) of Eq. (1e) [N m], including the drag torques; shape (4, ...)."""
-        p = self.params
-        th = _check_x(theta, 4)
-        F = self.mesh_force(p.R_iu * th[1] + p.R_ou * th[2])
-        return np.stack(
-            [
-                np.zeros_like(F),
-                p.R_iu * F + p.T_Di,
-                p.R_ou * F - p.T_Du,
-                np.full_like(F, p.T_Dve),
-            ]
-        )
-
-    def full_excitation(self, t: ArrayLike, omega: float) -> NDArray[np.float64]:
-        """T_E(t) of Eqs. (1f, 2) [N m]; shape (4, *t.shape)."""
-        p = self.params
-        t = np.asarray(t, dtype=float)
-        TE = p.T_m + p.T_p1 * np.cos(omega * t + p.phi_p1)
-        z = np.zeros_like(TE)
-        return np.stack([TE, z, z, z])
-
-    def to_relative(self, theta: ArrayLike) -> NDArray[np.float64]:
-        """(delta1, delta2, delta3) from absolute angles theta (shape (4, ...))."""
-        p = self.params
-        th = _check_x(theta, 4)
-        return np.stack([th[0] - th[1], p.R_iu * th[1] + p.R_ou * th[2], th[1] - th[3]])
-
-    # -- the mesh -------------------------------------------------------------
-    def mesh_force(self, rho: ArrayLike) -> NDArray[np.float64]:
-        """Gear mesh force F_gu = k_g delta(rho) [N] (stiffness part; > 0 on the driving flank)."""
-        return self.params.k_g * self.backlash.delta(rho)
-
-    # -- linear analysis ------------------------------------------------------
-    def linear_stiffness(self, engaged: bool = True) -> NDArray[np.float64]:
-        """Reduced stiffness with the mesh engaged (k_g on delta2) or free."""
-        K = self.K.copy()
-        if engaged:
-            K[1, 1] += self.params.k_g
-        return K
-
-    def natural_frequencies(self, engaged: bool = True) -> NDArray[np.float64]:
-        """Undamped natural frequencies of the reduced system [Hz], ascending.
-
-        Parameters
-        ----------
-        engaged : bool
-            True: teeth in contact (mesh stiffness k_g acting). False: the
-            unloaded gear floats in its backlash; its mode has frequency 0.
-        """
-        w2 = sla.eigh(self.linear_stiffness(engaged), self.M, eigvals_only=True)
-        return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi)
-
-    def modal_damping_ratios(self, engaged: bool = True) -> NDArray[np.float64]:
-        """Damping ratios phi^T C phi / (2 omega phi^T M phi) of the undamped modes [-].
-
-        Modes of zero frequency get ``nan``.
-        """
-        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
-        w = np.sqrt(np.clip(w2, 0.0, None))
-        num = np.einsum("ij,ik,kj->j", V, self.C, V)
-        den = 2.0 * w * np.einsum("ij,ik,kj->j", V, self.M, V)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(w > 0, num / den, np.nan)
-
-    def modal_damping_for(self, zeta: float = 0.05, engaged: bool = False) -> dict[str, float]:
-        """The c_f, c_ve that give ``zeta`` on both low elastic modes (c_g kept).
-
-        Solves the 2x2 linear system of the two lowest elastic modes' modal
-        damping for (c_f, c_ve). For the paper's parameters it returns a
-        negative c_f: a literal 5 % on both modes is not physical.
-
-        Returns
-        -------
-        dict
-            ``c_f`` [N m s/rad], ``c_ve`` [N m s/rad], and the two mode
-            frequencies ``f1``, ``f2`` [Hz] used.
-        """
-        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
-        order = np.argsort(w2)
-        elastic = [i for i in order if w2[i] > 1e-6 * w2.max()][:2]
-        A, rhs = [], []
-        p = self.params
-        for i in elastic:
-            v = V[:, i]
-            A.append([v[0] ** 2, v[2] ** 2])  # c_f acts on delta1, c_ve on delta3
-            rhs.append(2 * zeta * np.sqrt(w2[i]) * (v @ self.M @ v) - p.cg * v[1] ** 2)
-        c_f, c_ve = np.linalg.solve(np.array(A), np.array(rhs))
-        f = np.sqrt(w2[elastic]) / (2 * np.pi)
-        return {"c_f": float(c_f), "c_ve": float(c_ve), "f1": float(f[0]), "f2": float(f[1])}
 
 
 class ClearanceOscillator(System):

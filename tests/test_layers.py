@@ -14,11 +14,11 @@ PKG = Path(driveline.__file__).parent
 #: module -> layer (low to high); a module imports only from layers <= its own
 LAYERS = {
     "_paths": 0, "_validate": 0,
-    "_kernels": 1, "params": 1, "smoothing": 1, "system": 1,
+    "_kernels": 1, "params": 1, "smoothing": 1, "system": 1, "assembly": 1, "systemfile": 1,
     "response": 2,
     "_newton": 3, "_stability": 3, "linear": 3, "continuation": 3, "parallel": 3,
     "hbm": 4, "ns": 4, "exact": 4,
-    "claims": 5, "cache": 5, "regression": 5,
+    "claims": 5, "cache": 5, "regression": 5, "rattle": 5,
     "studies": 6,
     "plotting": 7, "report": 7,
     "cli": 8, "__main__": 8, "__init__": 8, "spectra": 8,

@@ -10,6 +10,7 @@ module              chapters
 ``feasibility_study`` Tables 3 and 4, Fig. 14: when the HBM converges, under which procedure
 ``mechanism``       why it fails: folds, grazing events, failures matched to them
 ``effect``          beyond the paper: the backlash solved exactly, and what each smoothing costs
+``maps``            beyond the paper: rattle maps of the paper's driveline and of one from a file
 ==================  ======================================================
 
 Each study returns a :class:`Study`: named DataFrames (the numbers behind
@@ -40,6 +41,7 @@ from .feasibility_study import (
     table4_min_eps2,
 )
 from .effect import SETTINGS, exact_reference, observed_order, smoothing_convergence, smoothing_effect
+from .maps import rattle_maps
 from .mechanism import failure_diagnosis, locate_folds, why_hbm_fails
 from .hbm_sweeps import comparison_grid, contact_loss_eps2, fig07_model_sweeps, fig13_eps2_effect
 from .hbm_vs_ns import (
@@ -67,4 +69,5 @@ __all__ = [
     "paper_table3", "paper_table4", "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy",
     "failure_diagnosis", "locate_folds", "why_hbm_fails",
     "exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order",
+    "rattle_maps",
 ]

@@ -29,7 +29,7 @@ from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
 from ..params import DrivelineParams
 from ..smoothing import ExactBacklash, ModelI, ModelII, ModelIII
-from ..system import Driveline
+from ..assembly import Driveline
 from ._base import (Study, branch_gap, branch_values, crossings, impact_bands, paper_params, require,
                     sweep_frame)
 

@@ -16,7 +16,7 @@ from ..claims import claims_frame, load_claims, load_paper_tables, verdict
 from ..hbm import default_n_time
 from ..params import DrivelineParams
 from ..smoothing import ModelI, ModelII, ModelIII
-from ..system import Driveline
+from ..assembly import Driveline
 from ._base import Study, branch_gap, branch_values, paper_params, require, sweep_frame
 
 __all__ = ["PROTOCOL", "MODELS", "RANGE", "Procedure", "BASE", "PROCEDURES", "TABLE4_PROCEDURES", "VARIANTS",

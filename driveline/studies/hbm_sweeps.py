@@ -10,7 +10,7 @@ from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
 from ..params import DrivelineParams
 from ..smoothing import ModelI, ModelII, ModelIII
-from ..system import Driveline
+from ..assembly import Driveline
 from ._base import Study, branch_gap, branch_values, impact_bands, paper_params, sweep_frame
 
 __all__ = ["fig07_model_sweeps", "fig13_eps2_effect", "contact_loss_eps2", "comparison_grid"]

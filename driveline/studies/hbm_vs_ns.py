@@ -12,7 +12,7 @@ from .. import hbm, ns, response
 from ..cache import cached
 from ..claims import claims_frame, load_claims, load_paper_tables, verdict
 from ..params import DrivelineParams
-from ..system import Driveline
+from ..assembly import Driveline
 from ._base import Study, branch_gap, branch_values, impact_bands, paper_params, require, sweep_frame
 
 __all__ = ["fig08_hbm_vs_ns", "operating_points", "fig09_time_histories", "fig10_mesh_force",

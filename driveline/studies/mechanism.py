@@ -24,7 +24,7 @@ from ..cache import cached
 from ..claims import claims_frame
 from ..continuation import _tangent
 from ..params import DrivelineParams
-from ..system import Driveline
+from ..assembly import Driveline
 from ._base import Study, crossings, paper_params
 from .feasibility_study import BASE, MODELS, RANGE
 

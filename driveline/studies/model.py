@@ -8,7 +8,7 @@ import pandas as pd
 from ..claims import claims_frame, verdict
 from ..params import DrivelineParams
 from ..smoothing import ExactBacklash
-from ..system import Driveline
+from ..assembly import Driveline
 from ._base import Study, paper_params
 
 __all__ = ["model_summary", "fig02_mesh_force"]

@@ -12,7 +12,7 @@ from typing import Callable
 
 import pandas as pd
 
-from . import effect, feasibility_study, hbm_sweeps, hbm_vs_ns, mechanism, model, smoothing
+from . import effect, feasibility_study, hbm_sweeps, hbm_vs_ns, maps, mechanism, model, smoothing
 from ._base import Study
 
 __all__ = ["Chapter", "REGISTRY", "chapter", "frame", "markdown_table"]
@@ -115,6 +115,9 @@ REGISTRY: tuple[Chapter, ...] = (
     Chapter("effect", "beyond the paper: the paper's title question", "what each smoothing costs",
             "effect", "effect_of_smoothing", effect.smoothing_effect, ("accuracy", "profiles", "timing"),
             ("tests/test_effect.py",)),
+    Chapter("rattle", "beyond the paper: your own driveline", "rattle maps from system files", "maps",
+            "rattle_maps", maps.rattle_maps, ("paper_map", "second_map", "timing"),
+            ("tests/test_rattle.py", "tests/test_assembly.py", "tests/test_systemfile.py")),
 )
 
 

@@ -1,0 +1,774 @@
+"""Systems assembled from components: inertias, shafts, gear meshes, contacts, clearances, drags, loads.
+
+A driveline (or any lumped torsional or translational chain) is described by
+its parts; :class:`Assembly` holds them and :meth:`Assembly.build` makes the
+:class:`AssembledSystem` every solver takes (the system protocol of
+:mod:`driveline.system`):
+
+==============  =============================================================
+component       what it adds
+==============  =============================================================
+Inertia         one coordinate: an angle [rad] (inertia, kg m^2) or a
+                displacement [m] (mass, kg)
+Shaft           stiffness and viscous damping on the twist ``x_a - x_b``
+                (``b`` None: to ground)
+Mesh            a gear pair: the mesh deflection ``rho = R_a x_a + R_b x_b`` [m]
+                (the two gears' angles counted in opposite senses, as the
+                paper's Eq. 1), the mesh stiffness through a backlash law
+                (exact or Models I-III) as a nonlinear element, and the mesh
+                damping (viscous, always acting: the book's reading of the
+                paper's c_g)
+Contact         a spring acting only past a gap, on one side
+                (:class:`~driveline.smoothing.OneSidedContact`), on
+                ``x_a - x_b`` or ``x_a``
+Clearance       a symmetric clearance (a backlash law) on ``x_a - x_b`` or ``x_a``
+Drag            a constant torque (force) resisting the coordinate's positive sense
+Load            a mean torque and harmonics (engine orders) of the excitation
+                frequency on a coordinate
+==============  =============================================================
+
+**Rigid-body modes are removed exactly.** Every component's deflection is a
+fixed combination ``w = d . x`` of the coordinates; a motion that deflects
+none of them (the null space of the stacked ``d``) is a rigid-body mode:
+stiffness, damping and the nonlinear forces do no work on it. The reduced
+coordinates ``y`` are a set of component deflections that spans the rest
+(chosen in the order of ``coordinates``, or shafts, meshes, contacts,
+clearances); with ``x = A y + N q`` the rigid coordinates ``q`` are
+eliminated by the Schur complement of the transformed mass matrix, which
+does not depend on how ``q`` is chosen. Their equations only set the
+rigid-body acceleration, which enters the reduced equations as a constant
+inertial load. For the paper's driveline this is the reduction of Eq. (1) to
+(delta1, delta2, delta3); :class:`driveline.system.Driveline` is built this
+way.
+
+Units are SI; a rotational coordinate's force is a torque [N m], a
+translational one's a force [N]. A mesh's deflection and force are in m and N
+whatever its gears.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Mapping
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import ArrayLike, NDArray
+
+from . import _validate as _v
+from .params import DrivelineParams
+from .smoothing import ModelIII, OneSidedContact, SmoothingModel
+from .system import Excitation, NonlinearElement, Output, System, _check_x
+
+__all__ = ["Inertia", "Shaft", "Mesh", "Contact", "Clearance", "Drag", "Load", "Assembly", "AssembledSystem",
+           "Driveline", "paper_assembly"]
+
+
+@dataclass(frozen=True)
+class Inertia:
+    """One coordinate: a rotating inertia [kg m^2] (angle in rad) or, with
+    ``translational=True``, a mass [kg] (displacement in m)."""
+
+    name: str
+    value: float
+    translational: bool = False
+
+    def __post_init__(self) -> None:
+        _v.real(f"inertia {self.name!r} value", self.value, positive=True)
+
+    @property
+    def unit(self) -> str:
+        return "m" if self.translational else "rad"
+
+    @property
+    def force_unit(self) -> str:
+        return "N" if self.translational else "N m"
+
+
+@dataclass(frozen=True)
+class Shaft:
+    """Stiffness [N m/rad or N/m] and damping [N m s/rad or N s/m] on ``x_a - x_b``
+    (``between = (a, None)``: on ``x_a``, to ground)."""
+
+    name: str
+    between: tuple[str, str | None]
+    stiffness: float
+    damping: float = 0.0
+
+    def __post_init__(self) -> None:
+        _v.real(f"shaft {self.name!r} stiffness", self.stiffness, nonnegative=True)
+        _v.real(f"shaft {self.name!r} damping", self.damping, nonnegative=True)
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """A gear pair: ``rho = radii[0] x_a + radii[1] x_b`` [m], force ``stiffness * backlash(rho)`` [N],
+    damping [N s/m] on rho; ``force_name`` names the force output (default ``F_<name>``)."""
+
+    name: str
+    gears: tuple[str, str]
+    radii: tuple[float, float]
+    stiffness: float
+    backlash: SmoothingModel
+    damping: float = 0.0
+    force_name: str | None = None
+
+    def __post_init__(self) -> None:
+        for r in self.radii:
+            _v.real(f"mesh {self.name!r} base radius", r, positive=True)
+        _v.real(f"mesh {self.name!r} stiffness", self.stiffness, positive=True)
+        _v.real(f"mesh {self.name!r} damping", self.damping, nonnegative=True)
+        if not isinstance(self.backlash, SmoothingModel):
+            _v.fail(f"mesh {self.name!r} backlash", "a backlash model (dl.ExactBacklash, dl.ModelI, "
+                    "dl.ModelII, dl.ModelIII)", self.backlash)
+
+
+@dataclass(frozen=True)
+class Contact:
+    """A spring [N m/rad or N/m] that acts only past a gap on one side of ``x_a - x_b`` (or ``x_a``)."""
+
+    name: str
+    between: tuple[str, str | None]
+    stiffness: float
+    law: OneSidedContact
+    force_name: str | None = None
+
+    def __post_init__(self) -> None:
+        _v.real(f"contact {self.name!r} stiffness", self.stiffness, positive=True)
+        if not isinstance(self.law, OneSidedContact):
+            _v.fail(f"contact {self.name!r} law", "a dl.OneSidedContact(gap, side)", self.law)
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """A symmetric clearance (a backlash law) of stiffness [N m/rad or N/m] on ``x_a - x_b`` (or ``x_a``)."""
+
+    name: str
+    between: tuple[str, str | None]
+    stiffness: float
+    law: SmoothingModel
+    force_name: str | None = None
+
+    def __post_init__(self) -> None:
+        _v.real(f"clearance {self.name!r} stiffness", self.stiffness, positive=True)
+        if not isinstance(self.law, SmoothingModel):
+            _v.fail(f"clearance {self.name!r} law", "a backlash model (dl.ExactBacklash, dl.ModelI, "
+                    "dl.ModelII, dl.ModelIII)", self.law)
+
+
+@dataclass(frozen=True)
+class Drag:
+    """A constant torque [N m] (or force [N]) resisting the positive sense of a coordinate: the
+    generalised force is ``-torque`` (a negative value pushes the coordinate forward)."""
+
+    at: str
+    torque: float
+
+    def __post_init__(self) -> None:
+        _v.real(f"drag on {self.at!r} torque", self.torque)
+
+
+@dataclass(frozen=True)
+class Load:
+    """The excitation on one coordinate: ``mean + sum_k Re(orders[k] exp(i k omega t))`` [N m or N]."""
+
+    at: str
+    mean: float = 0.0
+    orders: Mapping[int, complex] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        _v.real(f"load on {self.at!r} mean", self.mean)
+        clean = {}
+        for k, a in self.orders.items():
+            _v.integer(f"load on {self.at!r} order", k, 1, hint="an order multiplies the excitation frequency")
+            a = complex(a)
+            if not np.isfinite(a):
+                _v.fail(f"load on {self.at!r} order {k} amplitude", "finite", a)
+            clean[int(k)] = a
+        object.__setattr__(self, "orders", clean)
+
+
+def _named(kind: str, items: tuple) -> None:
+    seen: set[str] = set()
+    for it in items:
+        if it.name in seen:
+            _v.fail(f"{kind} name", "unique", it.name, "every component needs its own name")
+        seen.add(it.name)
+
+
+@dataclass(frozen=True)
+class Assembly:
+    """A lumped system described by its components (see the module docstring).
+
+    Attributes
+    ----------
+    name : str
+    inertias : tuple of Inertia
+    shafts, meshes, contacts, clearances : tuples of the components
+    drags, loads : tuples of Drag and Load
+    reference_frequency : float
+        f_ref [Hz]: the excitation frequency is ``omega = omega_bar 2 pi f_ref``.
+    coordinates : tuple of str, optional
+        The components whose deflections are the reduced coordinates, in
+        order (default: every shaft, mesh, contact and clearance that adds an
+        independent deflection, in that order).
+    firing_per_rev : float, optional
+        Excitation periods per revolution of the engine (for an engine-speed
+        axis: ``omega = firing_per_rev * 2 pi rpm / 60``).
+    source : str
+        Where it was read from (a file), for messages.
+    """
+
+    name: str
+    inertias: tuple[Inertia, ...]
+    reference_frequency: float
+    shafts: tuple[Shaft, ...] = ()
+    meshes: tuple[Mesh, ...] = ()
+    contacts: tuple[Contact, ...] = ()
+    clearances: tuple[Clearance, ...] = ()
+    drags: tuple[Drag, ...] = ()
+    loads: tuple[Load, ...] = ()
+    coordinates: tuple[str, ...] | None = None
+    firing_per_rev: float | None = None
+    source: str = field(default="", compare=False)
+
+    def __post_init__(self) -> None:
+        for f in ("inertias", "shafts", "meshes", "contacts", "clearances", "drags", "loads"):
+            object.__setattr__(self, f, tuple(getattr(self, f)))
+        if not self.inertias:
+            _v.fail("inertias", "at least one inertia or mass", "none")
+        _v.real("reference_frequency", self.reference_frequency, positive=True)
+        if self.firing_per_rev is not None:
+            _v.real("firing_per_rev", self.firing_per_rev, positive=True)
+        _named("inertia", self.inertias)
+        _named("component", (*self.shafts, *self.meshes, *self.contacts, *self.clearances))
+        names = {i.name for i in self.inertias}
+        comp = {c.name for c in (*self.shafts, *self.meshes, *self.contacts, *self.clearances)}
+        clash = names & comp
+        if clash:
+            _v.fail("component name", "different from every inertia's", sorted(clash)[0])
+
+        def known(what: str, ref: str | None, allow_ground: bool = False) -> None:
+            if ref is None and allow_ground:
+                return
+            if ref not in names:
+                _v.fail(what, "the name of an inertia (" + ", ".join(sorted(names)) + ")", ref)
+
+        for c in (*self.shafts, *self.contacts, *self.clearances):
+            kind = type(c).__name__.lower()
+            if len(c.between) != 2:
+                _v.fail(f"{kind} {c.name!r} between", "two names (the second may be None: ground)", c.between)
+            known(f"{kind} {c.name!r} between", c.between[0])
+            known(f"{kind} {c.name!r} between", c.between[1], allow_ground=True)
+            if c.between[0] == c.between[1]:
+                _v.fail(f"{kind} {c.name!r} between", "two different inertias", c.between,
+                        "a component between an inertia and itself deflects nothing")
+        for m in self.meshes:
+            if len(m.gears) != 2 or len(m.radii) != 2:
+                _v.fail(f"mesh {m.name!r} gears and radii", "two of each", (m.gears, m.radii))
+            for g in m.gears:
+                known(f"mesh {m.name!r} gears", g)
+            if m.gears[0] == m.gears[1]:
+                _v.fail(f"mesh {m.name!r} gears", "two different inertias", m.gears,
+                        "a gear cannot mesh with itself")
+            for g in m.gears:
+                if self.inertia(g).translational:
+                    _v.fail(f"mesh {m.name!r} gears", "rotating inertias (a mesh turns angles into "
+                            "a deflection in m through the base radii)", g)
+        for d in (*self.drags, *self.loads):
+            known(f"{type(d).__name__.lower()} at", d.at)
+        if self.coordinates is not None:
+            object.__setattr__(self, "coordinates", tuple(self.coordinates))
+            for c in self.coordinates:
+                if c not in comp:
+                    _v.fail("coordinates", "names of shafts, meshes, contacts or clearances", c)
+
+    # -- lookups ---------------------------------------------------------------
+    def inertia(self, name: str) -> Inertia:
+        for i in self.inertias:
+            if i.name == name:
+                return i
+        _v.fail("inertia", "the name of an inertia", name)
+
+    def index(self, name: str) -> int:
+        return [i.name for i in self.inertias].index(name)
+
+    # -- variants ----------------------------------------------------------------
+    def with_load(self, mean: float | None = None, amplitude: float | None = None,
+                  order: int | None = None, at: str | None = None) -> "Assembly":
+        """A copy with the mean and/or the amplitude of one order of a load changed.
+
+        Parameters
+        ----------
+        mean : float, optional
+            The load's new mean [N m or N].
+        amplitude : float, optional
+            The new amplitude of ``order`` [N m or N] (its phase kept; 0 when new).
+        order : int, optional
+            Default: the lowest order of the load (1 if it has none).
+        at : str, optional
+            Which load (by coordinate); default the first.
+        """
+        if not self.loads:
+            _v.fail("loads", "at least one load to vary", "none")
+        idx = 0 if at is None else next((i for i, ld in enumerate(self.loads) if ld.at == at), None)
+        if idx is None:
+            _v.fail("at", "a coordinate with a load (" + ", ".join(ld.at for ld in self.loads) + ")", at)
+        ld = self.loads[idx]
+        orders = dict(ld.orders)
+        if amplitude is not None:
+            _v.real("amplitude", amplitude, nonnegative=True)
+            k = order if order is not None else min(orders, default=1)
+            phase = np.angle(orders[k]) if k in orders and orders[k] != 0 else 0.0
+            orders[k] = amplitude * np.exp(1j * phase)
+        new = Load(ld.at, ld.mean if mean is None else float(mean), orders)
+        loads = self.loads[:idx] + (new,) + self.loads[idx + 1:]
+        return dataclasses.replace(self, loads=loads)
+
+    def build(self) -> "AssembledSystem":
+        """The system every solver takes."""
+        return AssembledSystem(self)
+
+
+#: relative tolerance of the rank decisions of the reduction
+_RANK_RTOL = 1e-10
+
+
+class AssembledSystem(System):
+    """The reduced equations of an :class:`Assembly` (see the module docstring).
+
+    Attributes
+    ----------
+    assembly : Assembly
+    M, C, K : ndarray, shape (ndof, ndof)
+        Reduced mass, damping and stiffness; the coordinates are the
+        deflections of the components named in :attr:`dof_names`.
+    A : ndarray, shape (n_inertias, ndof)
+        The absolute coordinates from the reduced ones, up to a rigid motion
+        (``x = A y + N q``).
+    rigid_modes : ndarray, shape (n_inertias, n_rigid)
+        A basis of the removed rigid-body motions (orthonormal).
+    """
+
+    def __init__(self, assembly: Assembly) -> None:
+        if not isinstance(assembly, Assembly):
+            _v.fail("assembly", "a dl.Assembly (or use dl.load_system(file))", type(assembly).__name__)
+        self.assembly = a = assembly
+        n = len(a.inertias)
+        eye = np.eye(n)
+
+        def vec(between: tuple[str, str | None]) -> NDArray:
+            d = eye[a.index(between[0])].copy()
+            if between[1] is not None:
+                d -= eye[a.index(between[1])]
+            return d
+
+        # every component's deflection d . x, with its kind
+        rows: dict[str, tuple[NDArray, str, object]] = {}
+        for s in a.shafts:
+            rows[s.name] = (vec(s.between), "shaft", s)
+        for m in a.meshes:
+            d = np.zeros(n)
+            d[a.index(m.gears[0])] += m.radii[0]
+            d[a.index(m.gears[1])] += m.radii[1]
+            rows[m.name] = (d, "mesh", m)
+        for c in (*a.contacts, *a.clearances):
+            rows[c.name] = (vec(c.between), type(c).__name__.lower(), c)
+        self._rows = rows
+        W_all = np.array([r[0] for r in rows.values()]).reshape(len(rows), n)
+        # rigid-body modes: the motions that deflect no component
+        N = sla.null_space(W_all, rcond=_RANK_RTOL) if len(rows) else np.eye(n)
+        r = n - N.shape[1]
+        if r == 0:
+            _v.fail("assembly", "at least one shaft, mesh, contact or clearance that deflects", "none",
+                    "a system of free inertias has no vibration to solve")
+        order = list(a.coordinates) if a.coordinates is not None else []
+        order += [k for k in rows if k not in order]
+        chosen: list[str] = []
+        for k in order:
+            trial = np.array([rows[c][0] for c in chosen + [k]])
+            if np.linalg.matrix_rank(trial, tol=_RANK_RTOL * np.abs(trial).max() * max(trial.shape)) > len(chosen):
+                chosen.append(k)
+            if len(chosen) == r:
+                break
+        if a.coordinates is not None and chosen[:len(a.coordinates)] != list(a.coordinates):
+            bad = next(c for c in a.coordinates if c not in chosen)
+            _v.fail("coordinates", "components with independent deflections", bad,
+                    "its deflection is a combination of the ones named before it")
+        Wr = np.array([rows[c][0] for c in chosen])
+        T = np.linalg.inv(np.vstack([Wr, N.T]))          # x = T (y, q)
+        self.A, self.rigid_modes = T[:, :r], N
+        # each component's deflection in the reduced coordinates: a unit vector for the chosen
+        # ones (exactly), the combination of them for the others
+        self._dirs = {}
+        for k, (d, _, _) in rows.items():
+            if k in chosen:
+                self._dirs[k] = np.eye(r)[chosen.index(k)]
+            else:
+                self._dirs[k] = np.linalg.lstsq(Wr.T, d, rcond=None)[0]
+        Mx = np.diag([i.value for i in a.inertias])
+        K, C = np.zeros((r, r)), np.zeros((r, r))
+        for s in a.shafts:
+            dy = self._dirs[s.name]
+            K += s.stiffness * np.outer(dy, dy)
+            C += s.damping * np.outer(dy, dy)
+        for m in a.meshes:
+            dy = self._dirs[m.name]
+            C += m.damping * np.outer(dy, dy)
+        Mt = T.T @ Mx @ T
+        Mrr, Mrq, Mqq = Mt[:r, :r], Mt[:r, r:], Mt[r:, r:]
+        self._MrqMqqinv = Mrq @ np.linalg.inv(Mqq) if Mqq.size else np.zeros((r, 0))
+        self.M = Mrr - self._MrqMqqinv @ Mrq.T
+        self.M = 0.5 * (self.M + self.M.T)
+        self.C, self.K = C, K
+        self._T = T
+        # generalised forces
+        mean = np.zeros(n)
+        harm: dict[int, NDArray] = {}
+        for ld in a.loads:
+            i = a.index(ld.at)
+            mean[i] += ld.mean
+            for k, amp in ld.orders.items():
+                if amp != 0:
+                    harm.setdefault(k, np.zeros(n, dtype=complex))[i] += amp
+        for dg in a.drags:
+            mean[a.index(dg.at)] -= dg.torque
+        self.excitation = Excitation(mean=self._reduce(mean),
+                                     harmonics={k: self._reduce(F) for k, F in sorted(harm.items())})
+        self.omega_ref = 2.0 * np.pi * a.reference_frequency
+        self.dof_names = tuple(chosen)
+        self.dof_units = tuple(self._unit(c) for c in chosen)
+        # nonlinear elements: the meshes' stiffness, the contacts and clearances
+        elements = []
+        for m in a.meshes:
+            elements.append(NonlinearElement(m.name, self._dirs[m.name], m.stiffness, m.backlash,
+                                             "m", m.force_name or f"F_{m.name}", "N"))
+        for c in (*a.contacts, *a.clearances):
+            elements.append(NonlinearElement(c.name, self._dirs[c.name], c.stiffness, c.law,
+                                             self._unit(c.name), c.force_name or f"F_{c.name}",
+                                             self._force_unit(c.name)))
+        self.elements = tuple(elements)
+        self._finish()
+
+    # -- the reduction -----------------------------------------------------------
+    def _reduce(self, Q: NDArray) -> NDArray:
+        """Generalised forces on the reduced coordinates: Q_r - M_rq M_qq^-1 Q_q."""
+        Qt = self._T.T @ Q
+        r = self.A.shape[1]
+        return Qt[:r] - self._MrqMqqinv @ Qt[r:]
+
+    def _first_inertia(self, name: str) -> Inertia:
+        d, kind, comp = self._rows[name]
+        ref = comp.gears[0] if kind == "mesh" else comp.between[0]
+        return self.assembly.inertia(ref)
+
+    def _unit(self, name: str) -> str:
+        return "m" if self._rows[name][1] == "mesh" else self._first_inertia(name).unit
+
+    def _force_unit(self, name: str) -> str:
+        return "N" if self._rows[name][1] == "mesh" else self._first_inertia(name).force_unit
+
+    def deflection_direction(self, name: str) -> NDArray[np.float64]:
+        """The combination of the reduced coordinates that is a component's deflection."""
+        if name not in self._rows:
+            _v.fail("name", "a shaft, mesh, contact or clearance (" + ", ".join(self._rows) + ")", name)
+        return self._dirs[name].copy()
+
+    # -- what the solvers and tables use -------------------------------------------
+    @property
+    def outputs(self) -> tuple[Output, ...]:
+        """Every component's deflection (max, mean, min, RMS) and every element's force (max, min;
+        the first backlash element's as ``force_*``, the columns the regime and the maps read)."""
+        out = [Output(name, self._unit(name), combination=self.deflection_direction(name)) for name in self._rows]
+        reg = self.regime_element
+        for i, e in enumerate(self.elements):
+            out.append(Output(e.force_name, e.force_unit, element=i, statistics=("max", "min"),
+                              stem="force" if i == reg else f"force_{e.name}"))
+        return tuple(out)
+
+    @property
+    def x_scale(self) -> NDArray[np.float64]:
+        """A size per coordinate: half the clearance of a backlash, the gap of a contact, the static
+        twist of a shaft (its reduced mean load over its stiffness), at least 1e-3."""
+        out = np.empty(self.ndof)
+        for i, name in enumerate(self.dof_names):
+            _, kind, comp = self._rows[name]
+            if kind == "mesh":
+                out[i] = comp.backlash.half_gap
+            elif kind == "clearance":
+                out[i] = comp.law.half_gap
+            elif kind == "contact":
+                out[i] = max(comp.law.gap, 1e-3 * (1e-3 if self._unit(name) == "m" else 1.0))
+            else:
+                k = comp.stiffness
+                out[i] = max(abs(self.excitation.mean[i]) / k, 1e-3) if k > 0 else 1e-3
+        return out
+
+    def engaged_stiffness(self, sides: Mapping[str, int] | None = None) -> tuple[NDArray, NDArray]:
+        """K with the elements in contact, and the constant force that contact adds.
+
+        ``sides`` maps an element name to +1 or -1 (in contact on that side) or
+        0 (free); default every gap element on +1. Returns ``(K, f)`` with
+        ``K y - f`` the linear spring force of the contacts.
+        """
+        K, f = self.K.copy(), np.zeros(self.ndof)
+        for e in self.elements:
+            s = 1 if sides is None else int(sides.get(e.name, 1))
+            h = e.law.half_gap if e.law.half_gap is not None else getattr(e.law, "gap", None)
+            if h is None or s == 0:
+                continue
+            if isinstance(e.law, OneSidedContact) and s != e.law.side:
+                continue
+            K += e.stiffness * np.outer(e.direction, e.direction)
+            f += e.stiffness * s * h * e.direction
+        return K, f
+
+    @property
+    def x_ref(self) -> NDArray[np.float64]:
+        """The static state under the mean load, every gap element on the side the load presses it
+        to (an active-set solution; the linearised guess of the harmonic balance starts from it)."""
+        gaps = [e for e in self.elements if e.law.half_gap is not None or isinstance(e.law, OneSidedContact)]
+        sides = {e.name: (e.law.side if isinstance(e.law, OneSidedContact) else 1) for e in gaps}
+        y = np.zeros(self.ndof)
+        for _ in range(4 * len(gaps) + 2):
+            K, f = self.engaged_stiffness(sides)
+            try:
+                y = np.linalg.solve(K, self.excitation.mean + f)
+            except np.linalg.LinAlgError:
+                y = np.linalg.lstsq(K, self.excitation.mean + f, rcond=None)[0]
+            changed = False
+            for e in gaps:
+                w, s = float(e.direction @ y), sides[e.name]
+                h = e.law.half_gap if e.law.half_gap is not None else e.law.gap
+                want = s
+                if s != 0 and s * w < h:          # pulled out of contact: the other flank, or free
+                    want = 0 if isinstance(e.law, OneSidedContact) else (-s if abs(w) > h else 0)
+                elif s == 0 and abs(w) > h:
+                    want = 1 if w > 0 else -1
+                    if isinstance(e.law, OneSidedContact) and want != e.law.side:
+                        want = 0
+                if want != s:
+                    sides[e.name], changed = want, True
+            if not changed:
+                return y
+        return y
+
+    def linear_stiffness(self, engaged: bool = True) -> NDArray[np.float64]:
+        """K with every gap element's stiffness acting (``engaged``) or none."""
+        return self.engaged_stiffness()[0] if engaged else self.K.copy()
+
+    def natural_frequencies(self, engaged: bool = True) -> NDArray[np.float64]:
+        """Undamped natural frequencies of the reduced system [Hz], ascending (see
+        :meth:`linear_stiffness`)."""
+        w2 = sla.eigh(self.linear_stiffness(engaged), self.M, eigvals_only=True)
+        return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi)
+
+    def equivalent_mass(self, element: int = 0) -> float:
+        """``1 / (d^T M^-1 d)`` of an element's deflection: the mass (or inertia) of its relative
+        motion [kg for a mesh; kg or kg m^2 for a contact]."""
+        d = self.elements[element].direction
+        return float(1.0 / (d @ np.linalg.solve(self.M, d)))
+
+
+# ------------------------------------------------------------------------------------------------
+# The paper's driveline: one assembly
+
+
+def paper_assembly(params: DrivelineParams, backlash: SmoothingModel) -> Assembly:
+    """The driveline of Eq. (1) as an :class:`Assembly`: four inertias, the clutch damper and the
+    drive shaft, the unloaded gear pair, three drags and the engine torque (Tables 1-2, Eq. 2).
+
+    The reduced coordinates are named as the paper's: ``delta1`` (the clutch
+    damper's twist), ``delta2`` (the mesh deflection rho_u) and ``delta3``
+    (the drive shaft's twist). The unloaded gear's coordinate turns backwards
+    (rho = R_iu theta_ie + R_ou theta_ou), so its drag acts in that
+    coordinate's positive sense: a drag of ``-T_Du``.
+    """
+    p = params
+    return Assembly(
+        name="the paper's driveline (Tables 1-2)",
+        inertias=(Inertia("flywheel", p.I_f), Inertia("input", p.I_ie), Inertia("unloaded", p.I_ou),
+                  Inertia("vehicle", p.I_ve)),
+        shafts=(Shaft("delta1", ("flywheel", "input"), p.k_f, p.cf),
+                Shaft("delta3", ("input", "vehicle"), p.k_ve, p.cve)),
+        meshes=(Mesh("delta2", ("input", "unloaded"), (p.R_iu, p.R_ou), p.k_g, backlash, p.cg, "F_gu"),),
+        drags=(Drag("input", p.T_Di), Drag("unloaded", -p.T_Du), Drag("vehicle", p.T_Dve)),
+        loads=(Load("flywheel", p.T_m, {1: p.T_p1 * np.exp(1j * p.phi_p1)} if p.T_p1 > 0 else {}),),
+        reference_frequency=p.f_N,
+        coordinates=("delta1", "delta2", "delta3"),
+        source=p.source,
+    )
+
+
+class Driveline(AssembledSystem):
+    """The paper's 4-DOF driveline (Eq. 1) in relative coordinates: :func:`paper_assembly`, reduced.
+
+    The absolute angles theta = (theta_f, theta_ie, theta_ou, theta_ve) [rad]
+    give delta1 = theta_f - theta_ie [rad], delta2 = rho_u = R_iu theta_ie +
+    R_ou theta_ou [m], delta3 = theta_ie - theta_ve [rad]; the motion that
+    changes none of them is the rigid-body mode, eliminated exactly by the
+    assembly's reduction (K and C annihilate it, the mesh force does no work on
+    it, so its equation only sets the rigid-body acceleration). The imbalance
+    of Eq. (3) (0.12 N m) only accelerates the rigid body and enters the
+    reduced equations as a constant inertial load.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The physical parameters (SI), the one source of b, sigma_g, eps2 and n.
+    backlash : SmoothingModel or model class, optional
+        The backlash model of the mesh. Default: Model III built from the
+        parameters (``params.smoothing_model(ModelIII)``, the paper's working
+        model). A class (``dl.ModelI``) is built from the parameters the same
+        way. A model instance must agree with the parameters (its ``b``, and
+        ``sigma``, ``eps2``, ``n`` where it has them); a contradiction is a
+        ``ValueError`` naming both values.
+
+    Attributes
+    ----------
+    M, C, K : ndarray, shape (3, 3)
+        Reduced mass, damping and stiffness; rows/columns in the order
+        (delta1 [rad], delta2 [m], delta3 [rad]). K holds k_f and k_ve only;
+        the mesh stiffness is the nonlinear element ``"delta2"`` (force ``F_gu``).
+    excitation : Excitation
+        Reduced generalised force (engine torque, drag torques, and the
+        inertial load of the rigid-body acceleration).
+    omega_ref : float
+        ``2 pi f_N`` [rad/s].
+    """
+
+    def __init__(self, params: DrivelineParams, backlash: SmoothingModel | type | None = None) -> None:
+        if not isinstance(params, DrivelineParams):
+            _v.fail("params", "a DrivelineParams", type(params).__name__,
+                    "use dl.DrivelineParams.paper() or its replace()")
+        if backlash is None:
+            backlash = params.smoothing_model(ModelIII)
+        elif isinstance(backlash, type):
+            backlash = params.smoothing_model(backlash)
+        if not isinstance(backlash, SmoothingModel):
+            _v.fail("backlash", "a backlash model (dl.ModelIII, dl.ModelI, dl.ModelII, dl.ExactBacklash) "
+                    "or one of those classes", backlash,
+                    "the solvers evaluate the mesh through the model's compiled kernel")
+        conflicts = params.model_conflicts(backlash)
+        if conflicts:
+            raise ValueError(
+                "; ".join(conflicts) + ": parameters have one source; build the model from them, "
+                f"e.g. Driveline(p.replace(...), dl.{type(backlash).__name__})")
+        self.params = params
+        self.backlash = backlash
+        super().__init__(paper_assembly(params, backlash))
+
+    @property
+    def T(self) -> NDArray[np.float64]:
+        """theta = T (delta1, delta2, delta3, q): the reduction's transformation (q the rigid motion)."""
+        return self._T
+
+    @property
+    def outputs(self) -> tuple[Output, ...]:
+        """delta1 (max, mean, min), delta2 (max, mean, min, RMS), delta3, and F_gu (max, min as ``force_*``)."""
+        e = np.eye(3)
+        return (
+            Output("delta1", "rad", combination=e[0], statistics=("max", "mean", "min")),
+            Output("delta2", "m", combination=e[1]),
+            Output("delta3", "rad", combination=e[2], statistics=()),
+            Output("F_gu", "N", element=0, statistics=("max", "min"), stem="force"),
+        )
+
+    # -- the full model of Eq. (1) -------------------------------------------
+    def full_matrices(self) -> tuple[NDArray, NDArray, NDArray]:
+        """M, C, K of Eq. (1b-1d) in absolute coordinates (4x4, SI)."""
+        p = self.params
+        M = np.diag([p.I_f, p.I_ie, p.I_ou, p.I_ve])
+        cf, cve, cg = p.cf, p.cve, p.cg
+        C = np.array(
+            [
+                [cf, -cf, 0.0, 0.0],
+                [-cf, cf + cg * p.R_iu**2 + cve, cg * p.R_iu * p.R_ou, -cve],
+                [0.0, cg * p.R_iu * p.R_ou, cg * p.R_ou**2, 0.0],
+                [0.0, -cve, 0.0, cve],
+            ]
+        )
+        K = np.array(
+            [
+                [p.k_f, -p.k_f, 0.0, 0.0],
+                [-p.k_f, p.k_f + p.k_ve, 0.0, -p.k_ve],
+                [0.0, 0.0, 0.0, 0.0],
+                [0.0, -p.k_ve, 0.0, p.k_ve],
+            ]
+        )
+        return M, C, K
+
+    def full_nonlinear_force(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """f_n(theta) of Eq. (1e) [N m], including the drag torques; shape (4, ...)."""
+        p = self.params
+        th = _check_x(theta, 4)
+        F = self.mesh_force(p.R_iu * th[1] + p.R_ou * th[2])
+        return np.stack(
+            [
+                np.zeros_like(F),
+                p.R_iu * F + p.T_Di,
+                p.R_ou * F - p.T_Du,
+                np.full_like(F, p.T_Dve),
+            ]
+        )
+
+    def full_excitation(self, t: ArrayLike, omega: float) -> NDArray[np.float64]:
+        """T_E(t) of Eqs. (1f, 2) [N m]; shape (4, *t.shape)."""
+        p = self.params
+        t = np.asarray(t, dtype=float)
+        TE = p.T_m + p.T_p1 * np.cos(omega * t + p.phi_p1)
+        z = np.zeros_like(TE)
+        return np.stack([TE, z, z, z])
+
+    def to_relative(self, theta: ArrayLike) -> NDArray[np.float64]:
+        """(delta1, delta2, delta3) from absolute angles theta (shape (4, ...))."""
+        p = self.params
+        th = _check_x(theta, 4)
+        return np.stack([th[0] - th[1], p.R_iu * th[1] + p.R_ou * th[2], th[1] - th[3]])
+
+    # -- the mesh -------------------------------------------------------------
+    def mesh_force(self, rho: ArrayLike) -> NDArray[np.float64]:
+        """Gear mesh force F_gu = k_g delta(rho) [N] (stiffness part; > 0 on the driving flank)."""
+        return self.params.k_g * self.backlash.delta(rho)
+
+    # -- linear analysis ------------------------------------------------------
+    def modal_damping_ratios(self, engaged: bool = True) -> NDArray[np.float64]:
+        """Damping ratios phi^T C phi / (2 omega phi^T M phi) of the undamped modes [-].
+
+        Modes of zero frequency get ``nan``.
+        """
+        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
+        w = np.sqrt(np.clip(w2, 0.0, None))
+        num = np.einsum("ij,ik,kj->j", V, self.C, V)
+        den = 2.0 * w * np.einsum("ij,ik,kj->j", V, self.M, V)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return np.where(w > 0, num / den, np.nan)
+
+    def modal_damping_for(self, zeta: float = 0.05, engaged: bool = False) -> dict[str, float]:
+        """The c_f, c_ve that give ``zeta`` on both low elastic modes (c_g kept).
+
+        Solves the 2x2 linear system of the two lowest elastic modes' modal
+        damping for (c_f, c_ve). For the paper's parameters it returns a
+        negative c_f: a literal 5 % on both modes is not physical.
+
+        Returns
+        -------
+        dict
+            ``c_f`` [N m s/rad], ``c_ve`` [N m s/rad], and the two mode
+            frequencies ``f1``, ``f2`` [Hz] used.
+        """
+        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
+        order = np.argsort(w2)
+        elastic = [i for i in order if w2[i] > 1e-6 * w2.max()][:2]
+        A, rhs = [], []
+        p = self.params
+        for i in elastic:
+            v = V[:, i]
+            A.append([v[0] ** 2, v[2] ** 2])  # c_f acts on delta1, c_ve on delta3
+            rhs.append(2 * zeta * np.sqrt(w2[i]) * (v @ self.M @ v) - p.cg * v[1] ** 2)
+        c_f, c_ve = np.linalg.solve(np.array(A), np.array(rhs))
+        f = np.sqrt(w2[elastic]) / (2 * np.pi)
+        return {"c_f": float(c_f), "c_ve": float(c_ve), "f1": float(f[0]), "f2": float(f[1])}
+
+

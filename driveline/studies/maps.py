@@ -1,0 +1,94 @@
+"""Beyond the paper: where the paper's driveline rattles, and a driveline of the book's own.
+
+Two rattle maps (:mod:`driveline.rattle`), each read from a system file:
+
+* the paper's driveline (``data/paper/driveline.toml``, Model III at the
+  paper's eps2, by the numerical simulation) over omega_bar in [0.5, 1.5] and
+  the first engine-torque harmonic T_p1 from 0 to 400 N m, with the paper's
+  two operating points (omega_bar = 0.825 and 1.0 at T_p1 = 251.53 N m) on
+  the grid;
+* ``data/examples/two_gear_pairs.toml`` (one loaded and one idle gear pair,
+  both unsmoothed, by the exact solver) over the engine speed and the
+  firing-order amplitude, following the idle pair.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .._paths import DATA_DIR
+from ..cache import cached
+from ..claims import claims_frame, load_claims, verdict
+from ..rattle import RATTLE_INDEX, rattle_map
+from ..systemfile import load_assembly
+from ._base import Study
+
+__all__ = ["rattle_maps", "PAPER_FILE", "SECOND_FILE", "OPERATING_POINTS"]
+
+PAPER_FILE = DATA_DIR / "paper" / "driveline.toml"
+SECOND_FILE = DATA_DIR / "examples" / "two_gear_pairs.toml"
+
+#: the paper's operating points of Figs 9-12: (omega_bar, T_p1 [N m], the regime the paper shows)
+OPERATING_POINTS = ((0.825, 251.53, "single-sided"), (1.0, 251.53, "double-sided"))
+
+
+@cached
+def rattle_maps(omega_bar: tuple[float, float, int] = (0.5, 1.5, 41),
+                amplitude: tuple[float, float, int] = (0.0, 400.0, 17),
+                speed_rpm: tuple[float, float, int] = (600.0, 1800.0, 25),
+                second_amplitude: tuple[float, float, int] = (0.0, 200.0, 11),
+                workers: int | None = None) -> Study:
+    """The two maps, their grids, and our checks on them."""
+    paper = load_assembly(PAPER_FILE)
+    w = np.round(np.linspace(*omega_bar[:2], int(omega_bar[2])), 12)
+    amps = np.unique(np.r_[np.linspace(*amplitude[:2], int(amplitude[2])), [p[1] for p in OPERATING_POINTS]])
+    m1 = rattle_map(paper, omega_bar=w, amplitude=amps, method="ns", workers=workers)
+    second = load_assembly(SECOND_FILE)
+    m2 = rattle_map(second, speed_rpm=np.linspace(*speed_rpm[:2], int(speed_rpm[2])),
+                    amplitude=np.linspace(*second_amplitude[:2], int(second_amplitude[2])),
+                    element="idle", method="exact", workers=workers)
+    claims = load_claims()
+    f1 = m1.frame
+    at = []
+    for wb, tp, want in OPERATING_POINTS:
+        r = f1[np.isclose(f1["omega_bar"], wb) & np.isclose(f1["amplitude_N_m"], tp)].iloc[0]
+        at.append((wb, want, r["regime"], r["rattle_index_W"]))
+    rows = [verdict(
+        "rattle_paper_points",
+        "; ".join(f"omega_bar = {wb:g}: {got} (RI {ri:.3g} W)" for wb, _, got, ri in at),
+        holds=bool(all(got == want for _, want, got, _ in at) and m1.success),
+        note=f"NS of Model III at eps2 = 1e-5 mm; {len(f1)} points, {int((~f1['success']).sum())} without a steady state",
+        claims=claims)]
+    by_amp = f1.groupby("amplitude_N_m")["impacts_per_period"].max()
+    quiet, loud = by_amp[by_amp == 0], by_amp[by_amp > 0]
+    lo = float(quiet.index.max()) if len(quiet) else np.nan
+    hi = float(loud.index.min()) if len(loud) else np.nan
+    rows.append(verdict(
+        "rattle_onset",
+        f"no impacts at any omega_bar up to T_p1 = {lo:g} N m; impacts from {hi:g} N m",
+        holds=bool(np.isfinite(lo) and np.isfinite(hi) and lo < hi and (by_amp.index[by_amp > 0] >= hi).all()),
+        note="largest amplitude of the grid without an impact, smallest with one", claims=claims))
+    f2 = m2.frame
+    # the loaded pair at the largest fluctuation of the map: does it stay on its drive flank?
+    top = float(f2["amplitude_N_m"].max())
+    m3 = rattle_map(second, speed_rpm=np.linspace(*speed_rpm[:2], int(speed_rpm[2])), amplitude=[top],
+                    element="loaded", method="exact", workers=workers)
+    loaded_impacts = int(m3.frame["impacts_per_period"].sum())
+    rows.append(verdict(
+        "rattle_second_driveline",
+        f"idle pair: {len(f2)} points, {int(f2['success'].sum())} converged; regimes: "
+        + ", ".join(f"{k} {v}" for k, v in f2["regime"].value_counts().items())
+        + f"; loaded pair at {top:g} N m: {loaded_impacts} impacts at {len(m3.frame)} speeds",
+        holds=bool(m2.success and m3.success and (f2["impacts_per_period"] > 0).any() and loaded_impacts == 0),
+        note="two gear pairs, both unsmoothed, by the exact solver (two nonlinear elements)", claims=claims))
+    timing = pd.DataFrame([{"what": "paper's driveline map (NS)", "points": len(f1), "seconds": m1.elapsed},
+                           {"what": "two gear pairs map (exact)", "points": len(f2), "seconds": m2.elapsed},
+                           {"what": "two gear pairs, the loaded pair (exact)", "points": len(m3.frame),
+                            "seconds": m3.elapsed}])
+    drop = ["message"]
+    return Study("rattle", {"paper_map": f1.drop(columns=drop), "second_map": f2.drop(columns=drop), "timing": timing},
+                 claims_frame(rows), {"operating_points": [list(p) for p in OPERATING_POINTS],
+                                      "rattle_index": RATTLE_INDEX, "paper_file": str(PAPER_FILE.relative_to(DATA_DIR.parent)),
+                                      "second_file": str(SECOND_FILE.relative_to(DATA_DIR.parent)),
+                                      "second_name": second.name, "paper_name": paper.name})

@@ -1,0 +1,396 @@
+"""Systems from TOML files: a driveline described by its components, with units in the key names.
+
+The format (the book's chapter "Your own driveline" shows whole files;
+``data/paper/driveline.toml`` is the paper's)::
+
+    [system]
+    name = "my driveline"
+    reference_frequency_Hz = 47.6       # omega = omega_bar * 2 pi f_ref
+    firing_per_rev = 2                  # optional: excitation periods per engine revolution
+    coordinates = ["clutch", "mesh"]    # optional: the reduced coordinates, in order
+
+    [[inertia]]                         # one per coordinate
+    name = "flywheel"
+    inertia_kg_m2 = 0.138               # or mass_kg = ... (a translational coordinate)
+
+    [[shaft]]                           # stiffness and damping on x_a - x_b
+    name = "clutch"
+    between = ["flywheel", "input"]     # ["input", "ground"]: to ground
+    stiffness_N_m_per_rad = 920.0       # stiffness_N_per_m between masses
+    damping_N_m_s_per_rad = 0.31        # optional, default 0
+
+    [[mesh]]                            # a gear pair, rho = R_a x_a + R_b x_b [m]
+    name = "mesh"
+    gears = ["input", "idler"]
+    base_radii_m = [0.0459, 0.0356]
+    stiffness_N_per_m = 2.7e8
+    damping_N_s_per_m = 1026.0          # optional
+    backlash_m = 1e-4
+    model = "III"                       # "exact", "I", "II" or "III"
+    eps2_m = 1e-8                       # Model III (with n); sigma_per_m for Models I, II
+    n = 20
+    force_name = "F_gu"                 # optional
+
+    [[contact]]                         # a spring past a gap, one side only
+    name = "stop"
+    between = ["idler", "ground"]
+    gap_rad = 0.02                      # gap_m on a translational coordinate
+    side = 1                            # +1: acts when x_a - x_b > gap; -1: when < -gap
+    stiffness_N_m_per_rad = 5e4
+
+    [[clearance]]                       # a symmetric clearance (a backlash law)
+    name = "spline"
+    between = ["input", "hub"]
+    backlash_rad = 0.004
+    stiffness_N_m_per_rad = 1e5
+    model = "exact"
+
+    [[drag]]                            # a constant torque resisting the positive sense
+    at = "input"
+    torque_N_m = 1.2                    # force_N on a mass
+
+    [[load]]                            # the excitation on one coordinate
+    at = "flywheel"
+    mean_N_m = 168.9
+    [[load.order]]
+    order = 1                           # a multiple of the excitation frequency
+    amplitude_N_m = 251.5
+    phase_rad = -1.93
+
+Every mistake (a missing or unknown key, a value out of range, a name that
+refers to nothing, a backlash smaller than its smoothing, a mesh between an
+inertia and itself) raises :class:`SystemFileError` naming the file, the
+table, the key, the value and what is valid.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft
+from .smoothing import ExactBacklash, ModelI, ModelII, ModelIII, OneSidedContact, SmoothingModel
+
+__all__ = ["SystemFileError", "load_assembly", "load_system", "MODELS"]
+
+#: the backlash models a file may name
+MODELS = {"exact": ExactBacklash, "I": ModelI, "II": ModelII, "III": ModelIII}
+
+
+class SystemFileError(ValueError):
+    """A system file that cannot describe a system; the message names file, table, key and value."""
+
+
+class _Table:
+    """One table of the file, read key by key; unknown keys are an error."""
+
+    def __init__(self, file: str, where: str, data: Any) -> None:
+        self.file, self.where = file, where
+        if not isinstance(data, dict):
+            self.fail(None, "a table of keys", data)
+        self.data, self.used = data, set()
+
+    def fail(self, key: str | None, what: str, value: Any, hint: str = "") -> None:
+        at = f"{self.where}, key {key!r}" if key else self.where
+        raise SystemFileError(f"{self.file}: {at} must be {what}, got {value!r}" + (f"; {hint}" if hint else ""))
+
+    def has(self, key: str) -> bool:
+        return key in self.data
+
+    def raw(self, key: str, required: bool = True, default: Any = None) -> Any:
+        if key not in self.data:
+            if required:
+                stem = key.split("_")[0] + "_"
+                like = [k for k in self.data if k.startswith(stem) and k != key]
+                close = difflib.get_close_matches(key, [k for k in self.data if k not in self.used], n=1)
+                hint = (f"found {like[0]!r}: the unit in a key's name must be the coordinate's "
+                        "(rad and N m for an inertia, m and N for a mass; a mesh is in m and N)") if like else (
+                        f"found {close[0]!r}: a misspelling?" if close else "")
+                self.fail(key, "given", "nothing (the key is missing)", hint)
+            return default
+        self.used.add(key)
+        return self.data[key]
+
+    def number(self, key: str, required: bool = True, default: float | None = None,
+               positive: bool = False, nonnegative: bool = False) -> float:
+        v = self.raw(key, required, default)
+        if v is None:
+            return v
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+            self.fail(key, "a finite number", v)
+        if positive and not v > 0:
+            self.fail(key, "> 0", v)
+        if nonnegative and not v >= 0:
+            self.fail(key, ">= 0", v)
+        return float(v)
+
+    def text(self, key: str, required: bool = True, default: str | None = None) -> str:
+        v = self.raw(key, required, default)
+        if v is not None and not isinstance(v, str):
+            self.fail(key, "a string", v)
+        return v
+
+    def names(self, key: str, count: int) -> list[str]:
+        v = self.raw(key)
+        if not isinstance(v, list) or len(v) != count or not all(isinstance(x, str) for x in v):
+            self.fail(key, f"a list of {count} names", v)
+        return v
+
+    def one_of(self, keys: dict[str, Any]) -> tuple[str, Any]:
+        """Exactly one of ``keys`` (key -> what it means) is present; returns (key, value)."""
+        present = [k for k in keys if k in self.data]
+        if len(present) != 1:
+            self.fail(" or ".join(keys), "given (exactly one of them)",
+                      "none" if not present else f"{len(present)} of them ({', '.join(present)})")
+        return present[0], self.number(present[0])
+
+    def done(self, allowed_extra: tuple[str, ...] = ()) -> None:
+        extra = set(self.data) - self.used - set(allowed_extra)
+        if extra:
+            k = sorted(extra)[0]
+            valid = sorted(self.used | set(allowed_extra))
+            self.fail(k, "a known key (" + ", ".join(valid) + ")", self.data[k],
+                      "check the spelling and the unit in the key's name")
+
+
+def _tables(file: str, doc: dict, key: str) -> list[_Table]:
+    items = doc.get(key, [])
+    if not isinstance(items, list):
+        raise SystemFileError(f"{file}: {key!r} must be an array of tables ([[{key}]]), got {items!r}")
+    out = []
+    for i, it in enumerate(items):
+        name = it.get("name") if isinstance(it, dict) else None
+        out.append(_Table(file, f"[[{key}]] {i + 1}" + (f" ({name!r})" if name else ""), it))
+    return out
+
+
+def _law(t: _Table, suffix: str) -> SmoothingModel:
+    """A backlash model from ``backlash_<u>``, ``model`` and its parameters (``<u>`` the unit)."""
+    b = t.number(f"backlash_{suffix}", positive=True)
+    model = t.text("model")
+    if model not in MODELS:
+        t.fail("model", "one of " + ", ".join(f'"{m}"' for m in MODELS), model)
+    params = {"I": (f"sigma_per_{suffix}",), "II": (f"sigma_per_{suffix}",),
+              "III": (f"eps2_{suffix}", "n"), "exact": ()}[model]
+    every = {f"sigma_per_{suffix}", f"eps2_{suffix}", "n", f"sigma_switch_per_{suffix}"}
+    for k in every - set(params) - ({f"sigma_switch_per_{suffix}"} if model == "III" else set()):
+        if t.has(k):
+            t.fail(k, f"left out for model {model!r} (its parameters: {', '.join(params) or 'none'})",
+                   t.data[k])
+    if model == "exact":
+        return ExactBacklash(b)
+    if model in ("I", "II"):
+        sigma = t.number(f"sigma_per_{suffix}", positive=True)
+        if 2.0 / sigma >= 0.5 * b:
+            t.fail(f"backlash_{suffix}", f"larger than its smoothing: > 4 / sigma = {4 / sigma:g} (the tanh or "
+                   "arctan switch must be narrow beside the clearance)", b)
+        return MODELS[model](b, sigma)
+    eps2 = t.number(f"eps2_{suffix}", positive=True)
+    n = t.raw("n")
+    if isinstance(n, bool) or not isinstance(n, int) or n < 2 or n % 2:
+        t.fail("n", "an even integer >= 2 (Model III's order)", n)
+    if not eps2 < b / (2 * (n - 1)):
+        t.fail(f"backlash_{suffix}", f"larger than its smoothing: > 2 (n - 1) eps2 = {2 * (n - 1) * eps2:g} "
+               "(so that Model III's polynomial starts inside the clearance, B1 > 0)", b)
+    sw = t.number(f"sigma_switch_per_{suffix}", required=False)
+    return ModelIII(b, eps2, n, sw)
+
+
+def _between(t: _Table, inertias: dict[str, Inertia]) -> tuple[str, str | None]:
+    a, b = t.names("between", 2)
+    for x in (a, b):
+        if x != "ground" and x not in inertias:
+            t.fail("between", "names of inertias (" + ", ".join(inertias) + ') or "ground"', x)
+    if a == "ground":
+        t.fail("between", 'an inertia first ("ground" may only be second)', [a, b])
+    if a == b:
+        t.fail("between", "two different inertias (a component between an inertia and itself "
+               "deflects nothing)", [a, b])
+    return a, (None if b == "ground" else b)
+
+
+def _units(inertia: Inertia) -> dict[str, str]:
+    if inertia.translational:
+        return {"x": "m", "stiffness": "stiffness_N_per_m", "damping": "damping_N_s_per_m", "force": "force_N",
+                "mean": "mean_N", "amplitude": "amplitude_N"}
+    return {"x": "rad", "stiffness": "stiffness_N_m_per_rad", "damping": "damping_N_m_s_per_rad",
+            "force": "torque_N_m", "mean": "mean_N_m", "amplitude": "amplitude_N_m"}
+
+
+def _checked(t: _Table, fn, *args):
+    """Build a component; a ValueError of its own checks is reported at the table."""
+    try:
+        return fn(*args)
+    except ValueError as exc:
+        raise SystemFileError(f"{t.file}: {t.where}: {exc}") from None
+
+
+def load_assembly(path: str | Path) -> Assembly:
+    """Read a system file (TOML, format in the module docstring) into an :class:`Assembly`.
+
+    Raises
+    ------
+    SystemFileError
+        Naming the file, the table, the key, the value and what is valid.
+    FileNotFoundError
+        When the file does not exist.
+    """
+    path = Path(path)
+    file = str(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{file}: no such system file")
+    try:
+        doc = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SystemFileError(f"{file}: not valid TOML: {exc}") from None
+    top = _Table(file, "the file", doc)
+    for k in doc:
+        if k not in ("system", "inertia", "shaft", "mesh", "contact", "clearance", "drag", "load"):
+            top.fail(k, "one of the tables system, inertia, shaft, mesh, contact, clearance, drag, load",
+                     "a table or key of that name")
+    sysT = _Table(file, "[system]", doc.get("system", {}))
+    name = sysT.text("name", required=False, default=path.stem)
+    f_ref = sysT.number("reference_frequency_Hz", positive=True)
+    firing = sysT.number("firing_per_rev", required=False, positive=True)
+    coords = sysT.raw("coordinates", required=False)
+    if coords is not None and (not isinstance(coords, list) or not all(isinstance(c, str) for c in coords)):
+        sysT.fail("coordinates", "a list of component names", coords)
+    sysT.done()
+
+    inertias: dict[str, Inertia] = {}
+    for t in _tables(file, doc, "inertia"):
+        nm = t.text("name")
+        if nm in inertias or nm == "ground":
+            t.fail("name", 'unique and not "ground"', nm)
+        key, value = t.one_of({"inertia_kg_m2": "a rotating inertia", "mass_kg": "a mass"})
+        if not value > 0:
+            t.fail(key, "> 0", value)
+        inertias[nm] = _checked(t, Inertia, nm, value, key == "mass_kg")
+        t.done()
+    if not inertias:
+        raise SystemFileError(f"{file}: [[inertia]] must be given at least once, got none")
+
+    def units_of(t: _Table, ref: str) -> dict[str, str]:
+        return _units(inertias[ref])
+
+    shafts = []
+    for t in _tables(file, doc, "shaft"):
+        nm = t.text("name")
+        a, b = _between(t, inertias)
+        u = units_of(t, a)
+        if b is not None and inertias[a].translational != inertias[b].translational:
+            t.fail("between", "two coordinates of one kind (two inertias or two masses)", [a, b])
+        k = t.number(u["stiffness"], positive=False, nonnegative=True)
+        c = t.number(u["damping"], required=False, default=0.0, nonnegative=True)
+        shafts.append(_checked(t, Shaft, nm, (a, b), k, c))
+        t.done()
+
+    meshes = []
+    for t in _tables(file, doc, "mesh"):
+        nm = t.text("name")
+        g = t.names("gears", 2)
+        for x in g:
+            if x not in inertias:
+                t.fail("gears", "names of inertias (" + ", ".join(inertias) + ")", x)
+            if inertias[x].translational:
+                t.fail("gears", "rotating inertias (inertia_kg_m2)", x)
+        if g[0] == g[1]:
+            t.fail("gears", "two different inertias (a gear cannot mesh with itself)", g)
+        radii = t.raw("base_radii_m")
+        if (not isinstance(radii, list) or len(radii) != 2
+                or not all(isinstance(r, (int, float)) and not isinstance(r, bool) for r in radii)):
+            t.fail("base_radii_m", "a list of two numbers", radii)
+        if not all(r > 0 and np.isfinite(r) for r in radii):
+            t.fail("base_radii_m", "two base radii > 0", radii)
+        k = t.number("stiffness_N_per_m", positive=True)
+        c = t.number("damping_N_s_per_m", required=False, default=0.0, nonnegative=True)
+        law = _law(t, "m")
+        fn = t.text("force_name", required=False)
+        meshes.append(_checked(t, Mesh, nm, tuple(g), tuple(float(r) for r in radii), k, law, c, fn))
+        t.done()
+
+    contacts = []
+    for t in _tables(file, doc, "contact"):
+        nm = t.text("name")
+        a, b = _between(t, inertias)
+        u = units_of(t, a)
+        gap = t.number(f"gap_{u['x']}", nonnegative=True)
+        side = t.raw("side", required=False, default=1)
+        if side not in (1, -1) or isinstance(side, bool):
+            t.fail("side", "+1 or -1 (the sense in which the deflection closes the gap)", side)
+        k = t.number(u["stiffness"], positive=True)
+        fn = t.text("force_name", required=False)
+        contacts.append(_checked(t, Contact, nm, (a, b), k, OneSidedContact(gap, int(side)), fn))
+        t.done()
+
+    clearances = []
+    for t in _tables(file, doc, "clearance"):
+        nm = t.text("name")
+        a, b = _between(t, inertias)
+        u = units_of(t, a)
+        k = t.number(u["stiffness"], positive=True)
+        law = _law(t, u["x"])
+        fn = t.text("force_name", required=False)
+        clearances.append(_checked(t, Clearance, nm, (a, b), k, law, fn))
+        t.done()
+
+    drags = []
+    for t in _tables(file, doc, "drag"):
+        at = t.text("at")
+        if at not in inertias:
+            t.fail("at", "the name of an inertia (" + ", ".join(inertias) + ")", at)
+        drags.append(_checked(t, Drag, at, t.number(_units(inertias[at])["force"])))
+        t.done()
+
+    loads = []
+    for t in _tables(file, doc, "load"):
+        at = t.text("at")
+        if at not in inertias:
+            t.fail("at", "the name of an inertia (" + ", ".join(inertias) + ")", at)
+        u = _units(inertias[at])
+        mean = t.number(u["mean"], required=False, default=0.0)
+        orders: dict[int, complex] = {}
+        raw = t.raw("order", required=False, default=[])
+        if not isinstance(raw, list):
+            t.fail("order", "an array of tables ([[load.order]])", raw)
+        for j, o in enumerate(raw):
+            ot = _Table(file, f"{t.where}, [[load.order]] {j + 1}", o)
+            k = ot.raw("order")
+            if isinstance(k, bool) or not isinstance(k, int) or k < 1:
+                ot.fail("order", "an integer >= 1 (a multiple of the excitation frequency)", k)
+            if k in orders:
+                ot.fail("order", "given once per load", k)
+            amp = ot.number(u["amplitude"], nonnegative=True)
+            ph = ot.number("phase_rad", required=False, default=0.0)
+            orders[k] = amp * np.exp(1j * ph)
+            ot.done()
+        loads.append(_checked(t, Load, at, mean, orders))
+        t.done()
+
+    names = {c.name for c in (*shafts, *meshes, *contacts, *clearances)}
+    if coords is not None:
+        for c in coords:
+            if c not in names:
+                sysT.fail("coordinates", "names of shafts, meshes, contacts or clearances ("
+                          + ", ".join(sorted(names)) + ")", c)
+    try:
+        return Assembly(name=name, inertias=tuple(inertias.values()), reference_frequency=f_ref,
+                        shafts=tuple(shafts), meshes=tuple(meshes), contacts=tuple(contacts),
+                        clearances=tuple(clearances), drags=tuple(drags), loads=tuple(loads),
+                        coordinates=tuple(coords) if coords is not None else None,
+                        firing_per_rev=firing, source=file)
+    except ValueError as exc:
+        raise SystemFileError(f"{file}: {exc}") from None
+
+
+def load_system(path: str | Path) -> AssembledSystem:
+    """The system of a file (:func:`load_assembly`, then :meth:`Assembly.build`)."""
+    a = load_assembly(path)
+    try:
+        return a.build()
+    except ValueError as exc:
+        raise SystemFileError(f"{path}: {exc}") from None
