@@ -4,6 +4,7 @@
 # Also:
 #   make fast   the fast layer only (pytest -m "not book"), for the edit-test loop
 #   make chromium   Debian's chromium and chromium-driver, for the browser test
+#   make lab    JupyterLab on the book's notebooks (LAB_ARGS="--port=8890" to pass options)
 # .venv is (re)created from environment.txt when it is missing or older than
 # environment.txt or pyproject.toml.
 
@@ -12,7 +13,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: book test fast chromium clean
+.PHONY: book test fast chromium lab clean
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -37,6 +38,12 @@ test: $(STAMP) chromium
 
 fast: $(STAMP)
 	$(PY) -m pytest -m "not book"
+
+# JupyterLab from the pinned environment, opened on book/: every chapter's first cell is its
+# parameters (or rerun one from the shell: python -m driveline run fig07 -p harmonics=8)
+LAB_ARGS ?=
+lab: $(STAMP)
+	$(VENV)/bin/jupyter lab --notebook-dir=book --no-browser --ip=127.0.0.1 $(if $(filter 0,$(shell id -u)),--allow-root) $(LAB_ARGS)
 
 clean:
 	rm -rf $(VENV) book/_build

@@ -25,6 +25,9 @@ launch_buttons:
   thebe: false
 
 sphinx:
+  # MathJax served by the site itself (a pinned package bundling MathJax 3.2.2), so formulas
+  # render without a network
+  extra_extensions: [sphinx-mathjax-offline]
   config:
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true

@@ -42,7 +42,7 @@ from .assembly import (
     Shaft,
 )
 from . import response, linear, continuation, hbm, ns, exact, spectra
-from . import claims, studies, report
+from . import claims, studies, report, tables, systemfile, rattle, parallel
 
 __version__ = "0.2.0"
 

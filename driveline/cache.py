@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import functools
 import hashlib
+import inspect
 import os
 import pickle
 import tempfile
@@ -96,11 +97,16 @@ def _store(path: Path, key: str, value: Any) -> None:
 def cached(fn: Callable) -> Callable:
     """Decorator: serve ``fn(*args, **kwargs)`` from the cache when the key matches."""
 
+    sig = inspect.signature(fn)
+
     @functools.wraps(fn)
     def wrapper(*args: Any, **kwargs: Any) -> Any:
         if not enabled():
             return fn(*args, **kwargs)
-        key = key_for(f"{fn.__module__}.{fn.__qualname__}", args, kwargs)
+        # keyed on every argument's value, defaults included: f() and f(harmonics=6) are one entry
+        bound = sig.bind(*args, **kwargs)
+        bound.apply_defaults()
+        key = key_for(f"{fn.__module__}.{fn.__qualname__}", (), dict(bound.arguments))
         path = cache_dir() / f"{fn.__name__}-{key}.pkl"
         ok, value = _load(path, key)
         if ok:

@@ -3,9 +3,13 @@
   list         every figure and table: notebook, library entry point, results, tests
                (--markdown: the README's table)
   run NAME     execute one chapter notebook; it writes its results to data/results/
+               -p NAME=VALUE (repeatable): with other values of the chapter's parameters
+               cell; the results and the executed notebook go to data/runs/<chapter>_<NAME>=<VALUE>/,
+               never over the committed reference
   book         regenerate everything and build the site (book/_build/html)
   check        regenerate every result into a temporary folder (a new, empty cache) and compare
                with data/results/; exit 1 with a readable diff on a regression
+  readme       redraw the README's picture (docs/fig08.png, from data/results/) and its table
   map FILE     the rattle map of a system file over frequency (or engine speed) and torque:
                writes <out>/<stem>_map.csv and .png; resumes an interrupted map
 
@@ -35,12 +39,72 @@ def _progress(items, desc: str):
     return items
 
 
-def _execute(name: str, env: dict[str, str]) -> None:
+RUNS = DATA_DIR / "runs"
+
+
+def parameters_cell(nb) -> tuple[int, dict[str, object]]:
+    """The index of a notebook's cell tagged ``parameters`` and the values it assigns."""
+    import ast
+
+    for i, c in enumerate(nb.cells):
+        if c.cell_type == "code" and "parameters" in c.metadata.get("tags", []):
+            values = {}
+            for node in ast.parse(c.source).body:
+                if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
+                    values[node.targets[0].id] = ast.literal_eval(node.value)
+            return i, values
+    raise ValueError("the notebook has no cell tagged 'parameters'")
+
+
+def parse_parameters(name: str, items: list[str]) -> dict[str, object]:
+    """``["harmonics=8", ...]`` as values, checked against the chapter's parameters cell."""
+    import ast
+
+    import nbformat
+
+    _, known = parameters_cell(nbformat.read(BOOK / f"{chapter(name).notebook}.ipynb", as_version=4))
+    out = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"-p must be NAME=VALUE, got {item!r}")
+        if key not in known:
+            raise ValueError(f"-p {key}: {name} has no parameter {key!r}; its parameters: "
+                             + (", ".join(f"{k} (now {v!r})" for k, v in known.items()) or "none"))
+        try:
+            value = ast.literal_eval(text)
+        except (ValueError, SyntaxError):
+            value = text  # a bare word is a string
+        if known[key] is not None and not isinstance(value, type(known[key])) and not (
+                isinstance(known[key], float) and isinstance(value, int)):
+            raise ValueError(f"-p {key} must be like its value in the notebook ({known[key]!r}: "
+                             f"{type(known[key]).__name__}), got {text!r}")
+        out[key] = value
+    return out
+
+
+def run_folder(name: str, values: dict[str, object]) -> Path:
+    """Where a run with other parameters writes: ``data/runs/<name>_<k>=<v>...``."""
+    import re
+
+    tag = "_".join(f"{k}={re.sub(r'[^A-Za-z0-9.+-]+', '-', repr(v)).strip('-')}" for k, v in sorted(values.items()))
+    return RUNS / f"{name}_{tag}"
+
+
+def _execute(name: str, env: dict[str, str], values: dict[str, object] | None = None,
+             save: Path | None = None) -> None:
     import nbformat
     from nbclient import NotebookClient
 
     path = BOOK / f"{chapter(name).notebook}.ipynb"
     nb = nbformat.read(path, as_version=4)
+    if values:
+        i, _ = parameters_cell(nb)
+        cell = nbformat.v4.new_code_cell("# injected by python -m driveline run -p\n"
+                                         + "\n".join(f"{k} = {v!r}" for k, v in values.items()))
+        cell.metadata["tags"] = ["injected-parameters"]
+        nb.cells.insert(i + 1, cell)
     old = dict(os.environ)
     os.environ.update(env)
     try:
@@ -49,6 +113,8 @@ def _execute(name: str, env: dict[str, str]) -> None:
     finally:
         os.environ.clear()
         os.environ.update(old)
+        if save is not None:
+            nbformat.write(nb, save)
 
 
 def _unknown(name: str) -> int:
@@ -63,8 +129,12 @@ def main(argv: list[str] | None = None) -> int:
     ls.add_argument("--markdown", action="store_true", help="print the README's table")
     run = sub.add_parser("run", help="execute one chapter notebook and write its results")
     run.add_argument("name", help="e.g. fig07 (see: list)")
+    run.add_argument("-p", "--parameter", action="append", default=[], metavar="NAME=VALUE",
+                     help="a value of the chapter's parameters cell, e.g. harmonics=8 (repeatable); the "
+                     "results go to data/runs/, never over data/results/")
     sub.add_parser("book", help="regenerate everything and build the site")
     sub.add_parser("check", help="regenerate and compare with data/results/")
+    sub.add_parser("readme", help="redraw the README's picture and table from data/results/ and the registry")
     mp = sub.add_parser("map", help="the rattle map of a system file (TOML)",
                         description="The rattle map of a system file: regime, impacts, peak force and rattle "
                         "index on a grid of frequency and torque. Axes are 'lo:hi:n' (n values, ends included).")
@@ -93,11 +163,29 @@ def main(argv: list[str] | None = None) -> int:
     if args.cmd == "run":
         if args.name not in {c.name for c in REGISTRY}:
             return _unknown(args.name)
-        _execute(args.name, {})
-        print(f"{args.name}: results written to {DATA_DIR / 'results'}")
+        if not args.parameter:
+            _execute(args.name, {})
+            print(f"{args.name}: results written to {DATA_DIR / 'results'}")
+            return 0
+        try:
+            values = parse_parameters(args.name, args.parameter)
+        except ValueError as exc:
+            print(f"python -m driveline run: {exc}", file=sys.stderr)
+            return 2
+        out = run_folder(args.name, values)
+        out.mkdir(parents=True, exist_ok=True)
+        _execute(args.name, {"DRIVELINE_RESULTS_DIR": str(out)}, values,
+                 save=out / f"{chapter(args.name).notebook}.ipynb")
+        print(f"{args.name} with {', '.join(f'{k} = {v!r}' for k, v in values.items())}: results and the "
+              f"executed notebook written to {out}")
         return 0
     if args.cmd == "map":
         return _map(args)
+    if args.cmd == "readme":
+        from .report import readme_figure, write_readme_table
+
+        print(f"picture: {readme_figure()}; table {'updated' if write_readme_table() else 'unchanged'}")
+        return 0
     if args.cmd == "book":
         jb = Path(sys.executable).with_name("jupyter-book")
         return subprocess.call([str(jb), "build", str(BOOK), "--all", "--warningiserror", "--nitpick",

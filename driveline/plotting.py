@@ -3,9 +3,18 @@
 Plotting never computes: every function takes a :class:`driveline.studies.Study`
 (or its frames) and draws. Displacements are shown in mm and forces in N, as
 in the paper; the data stay in SI.
+
+Every figure is drawn for the page: a figure wider than :data:`PAGE_WIDTH`
+is fitted to it (its fonts keep their size, so they read at the page's
+scale instead of shrinking with the image), and in a notebook figures are
+shown as 2x PNGs, crisp on a high-resolution screen. The browser test checks
+each figure's rendered width against the book's content width.
 """
 
 from __future__ import annotations
+
+import functools
+import inspect
 
 import matplotlib
 import matplotlib.pyplot as plt
@@ -15,12 +24,17 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
 from .studies import Study
+from .tables import table
 
 __all__ = ["use_book_style", "show_claims", "fig02", "fig03", "fig04", "fig05", "fig06", "fig07", "fig08", "fig09", "fig10",
            "fig11", "fig12", "fig13", "fig14",
            "ns_accuracy", "table3_map", "table3_sigma", "table4", "why", "exact_sweep", "convergence", "effect", "rattle_map"]
 
 MM = 1e3  # m -> mm
+
+#: the width of the book's content column [in] at the figures' dpi (676 px at 110 dpi, less a margin)
+PAGE_WIDTH = 6.0
+DPI = 110
 
 COLORS = {"I": "tab:blue", "II": "black", "III": "tab:red", "exact": "0.6"}
 STYLES = {"I": ":", "II": "--", "III": "-."}
@@ -30,7 +44,7 @@ def use_book_style() -> None:
     """Matplotlib settings shared by every figure of the book."""
     plt.rcParams.update(
         {
-            "figure.dpi": 110,
+            "figure.dpi": DPI,
             "savefig.dpi": 150,
             "font.size": 10,
             "axes.grid": True,
@@ -39,8 +53,71 @@ def use_book_style() -> None:
             "axes.spines.right": False,
             "legend.frameon": False,
             "lines.linewidth": 1.6,
+            "legend.fontsize": 8.5,
+            "axes.titlesize": 10,
         }
     )
+    try:  # in a notebook: 2x PNGs (crisp, displayed at the figure's size)
+        from IPython import get_ipython
+        from matplotlib_inline.backend_inline import set_matplotlib_formats
+
+        if get_ipython() is not None:
+            set_matplotlib_formats("retina")
+    except ImportError:  # pragma: no cover - no IPython: nothing to display to
+        pass
+
+
+def fit_page(fig: Figure, width: float = PAGE_WIDTH) -> Figure:
+    """Fit a figure wider than ``width`` [in] to it; its fonts keep their size.
+
+    The height shrinks by the fourth root of the width's factor (and not
+    below 2.8 in), so panels keep room for their labels; the layout is redone.
+    """
+    w, h = fig.get_size_inches()
+    if w > width * 1.001:
+        s = width / w
+        fig.set_size_inches(width, max(h * s ** 0.25, min(h, 2.8)))
+        _fit_titles(fig)
+        _relayout(fig)
+    # the saved image is the tight box of everything drawn (a legend outside the axes widens it)
+    for _ in range(3):
+        tight = fig.get_tightbbox(fig.canvas.get_renderer()).width
+        if tight <= width * 1.001:
+            break
+        w, h = fig.get_size_inches()
+        fig.set_size_inches(w - (tight - width) - 0.02, h)
+        _relayout(fig)
+    return fig
+
+
+def _relayout(fig: Figure) -> None:
+    if not isinstance(fig.get_layout_engine(), matplotlib.layout_engine.ConstrainedLayoutEngine):
+        fig.tight_layout()
+
+
+def _fit_titles(fig: Figure, smallest: float = 7.5) -> None:
+    """Axes titles wider than their axes: a smaller font (down to ``smallest`` pt), then two lines."""
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        room = ax.get_window_extent(renderer).width * 1.04
+        for t in (ax.title, ax._left_title, ax._right_title):
+            text = t.get_text()
+            if not text:
+                continue
+            while t.get_window_extent(renderer).width > room and t.get_fontsize() > smallest:
+                t.set_fontsize(t.get_fontsize() - 0.5)
+            if t.get_window_extent(renderer).width > room and "$" not in text and " " in text:
+                cut = text.rfind(" ", 0, len(text) // 2 + 8)
+                cut = cut if cut > 0 else text.find(" ")
+                t.set_text(text[:cut] + "\n" + text[cut + 1:])
+
+
+def _for_the_page(fn):
+    """Decorate a drawing function: its figure fitted to the page (:func:`fit_page`)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        return fit_page(fn(*args, **kwargs))
+    return wrapper
 
 
 def show_claims(claims: pd.DataFrame):
@@ -48,12 +125,8 @@ def show_claims(claims: pd.DataFrame):
     colours = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
                "confirmed": "#d4edda", "refuted": "#f8d7da"}
     cols = ["where", "statement", "paper", "ours", "tolerance", "status", "note"]
-    return (
-        claims[cols]
-        .style.format(escape="html")
-        .hide(axis="index")
-        .map(lambda s: f"background-color: {colours.get(s, '')}", subset=["status"])
-    )
+    t = claims[cols].astype(str).replace({"nan": "", "None": ""})
+    return table(t, colours={"status": colours}, max_columns=len(cols))
 
 
 def _exact(ax, rho_m, F, label="exact (Eq. 4)"):
@@ -735,3 +808,11 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
         ax.legend(fontsize=7, loc="lower right", framealpha=0.85, frameon=True)
     fig.tight_layout()
     return fig
+
+
+# every public drawing function gives a figure fitted to the page
+for _name in __all__:
+    _fn = globals()[_name]
+    if inspect.signature(_fn).return_annotation in (Figure, "Figure"):
+        globals()[_name] = _for_the_page(_fn)
+del _name, _fn

@@ -14,8 +14,27 @@ import pandas as pd
 from ._paths import DATA_DIR
 from .claims import load_claims
 from .studies.registry import REGISTRY, chapter
+from .tables import table as _table
 
-__all__ = ["chapter_of", "reproduction_table", "styled", "figure_table", "procedure_summary"]
+__all__ = ["chapter_of", "reproduction_table", "styled", "figure_table", "procedure_summary", "scoreboard",
+           "grouped", "STATUS_COLOURS", "readme_figure", "write_readme_table", "README_FIGURE"]
+
+#: the background of each verdict, everywhere the report shows one
+STATUS_COLOURS = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
+                  "not checked": "#e2e3e5", "confirmed": "#d4edda", "refuted": "#f8d7da"}
+
+#: the colour of a scoreboard tile: every verdict positive, some, none, nothing checkable
+TILE_COLOURS = {"all": "#c3e6cb", "partly": "#ffe8a1", "none": "#f5c6cb", "unchecked": "#e2e3e5"}
+
+
+class _HTML:
+    """An HTML fragment a notebook shows as it is."""
+
+    def __init__(self, text: str) -> None:
+        self.text = text
+
+    def _repr_html_(self) -> str:
+        return self.text
 
 def chapter_of(name: str) -> str:
     """Book chapter (notebook stem) of a results name such as ``"fig07"``."""
@@ -57,10 +76,70 @@ def reproduction_table(results: str | Path | None = None) -> pd.DataFrame:
     return df.sort_values("scope", kind="stable", key=lambda s: s != "paper").reset_index(drop=True)
 
 
+def _verdict_of(statuses: list[str]) -> str:
+    good = sum(s in ("reproduced", "confirmed") for s in statuses)
+    bad = sum(s in ("differs", "refuted") for s in statuses)
+    if good + bad == 0:
+        return "unchecked"
+    return "all" if bad == 0 else ("none" if good == 0 else "partly")
+
+
+def scoreboard(table: pd.DataFrame) -> _HTML:
+    """One tile per figure and table of the paper (then per chapter beyond it), coloured by its verdicts.
+
+    A tile is green when every checkable statement of that figure is
+    reproduced (confirmed), amber when some are, red when none is, grey when
+    none can be checked here; it counts the verdicts and links to the chapter.
+    """
+    import html
+
+    rows = []
+    for scope, title in (("paper", "The paper's figures and tables"), ("beyond the paper", "Beyond the paper")):
+        tiles = []
+        for c in REGISTRY:
+            st = table[(table["chapter"] == c.notebook) & (table["scope"] == scope)]["status"].tolist()
+            if not st:
+                continue
+            v = _verdict_of(st)
+            counts = pd.Series(st).value_counts()
+            text = "<br>".join(f"{n} {html.escape(k)}" for k, n in counts.items())
+            label = c.paper.replace("beyond the paper: ", "")
+            tiles.append(
+                f'<a href="{c.notebook}.html" class="score-tile" data-verdict="{v}" title="{html.escape(c.title)}" '
+                f'style="display:block; width:9.5em; min-height:5.2em; padding:0.45em 0.55em; margin:0 0.45em 0.45em 0; '
+                f'border-radius:6px; background:{TILE_COLOURS[v]}; color:#212529; text-decoration:none; '
+                f'font-size:0.82em; line-height:1.3;">'
+                f'<b style="font-size:1.12em;">{html.escape(label)}</b><br>{text}</a>')
+        if tiles:
+            rows.append(f'<p style="margin:0.6em 0 0.3em 0;"><b>{title}</b></p>'
+                        f'<div style="display:flex; flex-wrap:wrap;">{"".join(tiles)}</div>')
+    legend = " ".join(f'<span style="background:{TILE_COLOURS[k]}; padding:0 0.4em; border-radius:3px;">{t}</span>'
+                      for k, t in (("all", "all reproduced"), ("partly", "partly"), ("none", "none reproduced"),
+                                   ("unchecked", "not checkable here")))
+    return _HTML(f'<div class="scoreboard">{"".join(rows)}<p style="font-size:0.85em;">{legend}</p></div>')
+
+
+def grouped(table: pd.DataFrame) -> _HTML:
+    """The report's rows grouped by the figure or table they belong to, in the book's order."""
+    import html
+
+    label = {c.notebook: c.paper for c in REGISTRY}
+    order = [c.notebook for c in REGISTRY] + [""]
+    parts = []
+    for nb in order:
+        g = table[table["chapter"] == nb]
+        if g.empty:
+            continue
+        head = (f'<a href="{nb}.html">{html.escape(label[nb])}</a>' if nb else "not checked by any chapter")
+        t = g[["statement", "paper", "ours", "tolerance", "status"]].astype(str).replace({"-": "", "nan": ""})
+        parts.append(f'<p style="margin:1.1em 0 0.2em 0;"><b>{head}</b></p>'
+                     + _table(t, colours={"status": STATUS_COLOURS}, max_columns=5).to_html())
+    return _HTML("".join(parts))
+
+
 def styled(table: pd.DataFrame):
-    """The report as HTML: status coloured, each row linked to its chapter."""
-    colours = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
-               "not checked": "#e2e3e5", "confirmed": "#d4edda", "refuted": "#f8d7da"}
+    """The report as one HTML table: status coloured, each row linked to its chapter."""
+    colours = STATUS_COLOURS
     t = table.copy()
     import html
 
@@ -68,8 +147,7 @@ def styled(table: pd.DataFrame):
         t[col] = t[col].astype(str).map(html.escape)
     label = {c.notebook: c.paper for c in REGISTRY}
     t["chapter"] = t["chapter"].map(lambda c: f'<a href="{c}.html">{label.get(c, c)}</a>' if c else "")
-    return (t.style.hide(axis="index")
-            .map(lambda s: f"background-color: {colours.get(s, '')}", subset=["status"]))
+    return _table(t, colours={"status": colours}, raw_html=tuple(t.columns), max_columns=len(t.columns))
 
 
 def figure_table() -> pd.DataFrame:
@@ -96,3 +174,46 @@ def procedure_summary(results: str | Path | None = None) -> tuple[pd.DataFrame, 
     tab.columns = [f"N = {c} [mm]" for c in tab.columns]
     return pat, tab.reset_index()
 
+
+
+#: the README's picture: the book's Fig. 8, drawn from the committed results
+README_FIGURE = DATA_DIR.parent / "docs" / "fig08.png"
+
+
+def readme_figure(path: str | Path = README_FIGURE, results: str | Path | None = None) -> Path:
+    """Draw the README's picture, the book's Fig. 8, from ``fig08_sweep.csv`` of the results.
+
+    ``python -m driveline readme`` writes it (and the README's table); a test
+    fails when ``docs/fig08.png`` is not what this draws from ``data/results/``.
+    """
+    import matplotlib
+
+    from . import plotting
+    from .params import DrivelineParams
+    from .studies import Study
+
+    folder = Path(results) if results is not None else DATA_DIR / "results"
+    sweep = pd.read_csv(folder / "fig08_sweep.csv")
+    study = Study("fig08", {"sweep": sweep}, pd.DataFrame(), {"b_m": DrivelineParams.paper().b})
+    with matplotlib.rc_context({"svg.hashsalt": "driveline"}):
+        fig = plotting.fig08(study)
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fig.savefig(path, dpi=plotting.DPI * 2, metadata={"Software": None})
+    matplotlib.pyplot.close(fig)
+    return path
+
+
+def write_readme_table(readme: str | Path = DATA_DIR.parent / "README.md") -> bool:
+    """Put the registry's table into the README (between its header row and the next blank line);
+    True when the file changed."""
+    from .studies.registry import markdown_table
+
+    readme = Path(readme)
+    text = readme.read_text()
+    start = text.index("| paper | notebook |")
+    end = text.index("\n\n", start)
+    new = text[:start] + markdown_table().strip() + text[end:]
+    if new != text:
+        readme.write_text(new)
+    return new != text

@@ -127,8 +127,33 @@ def browser(tmp_path_factory):
         opts.add_argument(flag)
     driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=opts)
     driver.set_page_load_timeout(60)
+    driver.set_script_timeout(60)
     yield driver
     driver.quit()
+
+
+# resolves with the number of typeset formulas, or -1 when MathJax did not load
+MATHJAX_DONE = """
+const done = arguments[arguments.length - 1];
+if (!window.MathJax || !MathJax.startup || !MathJax.startup.promise) { done(-1); return; }
+MathJax.startup.promise.then(() => done(document.querySelectorAll('mjx-container').length), () => done(-2));
+"""
+# TeX delimiters left in the visible text of the page, navigation included (code cells and their
+# outputs may hold them literally); a title with a formula would show raw in the sidebar of a page
+# without formulas, where no MathJax is loaded
+RAW_TEX = r"""
+const c = document.body.cloneNode(true);
+c.querySelectorAll('pre, code, script, style, mjx-container, .cell_input, .cell_output').forEach(e => e.remove());
+const t = c.textContent;
+return ['\\(', '\\)', '\\[', '\\]', '$$'].filter(s => t.includes(s));
+"""
+# the content column's width, and [src, natural width, rendered width] of every figure (2x PNGs)
+FIGURE_WIDTHS = """
+const a = document.querySelector('article.bd-article');
+const figs = Array.from(a.querySelectorAll('.cell_output img')).map(
+    i => [i.getAttribute('src'), i.naturalWidth, i.getBoundingClientRect().width]);
+return [a.clientWidth, figs];
+"""
 
 
 def test_every_page_in_a_real_browser(built, browser):
@@ -137,7 +162,7 @@ def test_every_page_in_a_real_browser(built, browser):
     html = built / "out" / "_build" / "html"
     shots = REPO_ROOT / "book" / "_build" / "screenshots"
     shots.mkdir(parents=True, exist_ok=True)
-    images_seen = 0
+    images_seen = formulas = 0
     for name in _toc_files():
         page = html / f"{name}.html"
         browser.get(page.as_uri())
@@ -157,6 +182,19 @@ def test_every_page_in_a_real_browser(built, browser):
                 continue
             target = Path(unquote(u.path))
             assert target.exists(), f"{name}: internal link to {target.name} does not resolve"
+        # every formula typeset by the site's own MathJax (no network here), none left raw
+        typeset = browser.execute_async_script(MATHJAX_DONE)
+        if browser.execute_script("return document.querySelectorAll('.math').length"):
+            assert typeset > 0, f"{name}: MathJax did not typeset the page's formulas ({typeset})"
+        formulas += max(typeset, 0)
+        raw = browser.execute_script(RAW_TEX)
+        assert not raw, f"{name}: formulas left as raw LaTeX: {raw}"
+        # every figure drawn for the page: not wider than the content, not shrunk below its own size
+        content, figs = browser.execute_script(FIGURE_WIDTHS)
+        for src, natural, shown in figs:
+            assert shown <= content + 1, f"{name}: a figure wider ({shown} px) than the page ({content} px): {src}"
+            assert shown >= 0.95 * natural / 2, (f"{name}: a figure shrunk to {shown} px from its {natural / 2:.0f} px "
+                                                 f"(its fonts would be smaller than the page's): {src}")
         if name in ("report", "fig10_mesh_force"):
             browser.save_screenshot(str(shots / f"{name}.png"))
     # every chapter that draws a figure showed it
@@ -164,4 +202,5 @@ def test_every_page_in_a_real_browser(built, browser):
                and "plotting.fig" in (BOOK / f"{n}.ipynb").read_text()
                or n == "ns_method"]
     assert images_seen >= len(drawing) > 10
+    assert formulas > 50, f"only {formulas} formulas typeset in the whole book"
     assert (shots / "report.png").stat().st_size > 10_000

@@ -31,6 +31,15 @@ def test_cache_serves_a_repeat_and_recomputes_for_other_arguments(counted):
     assert calls == [2, 2]
 
 
+def test_cache_keys_on_the_values_defaults_included(counted):
+    # a chapter's parameters cell passes its defaults by name: that is the same computation
+    study, calls, _ = counted
+    study(2)
+    study(2, scale=1.0)
+    study(x=2)
+    assert calls == [2]
+
+
 def test_cache_recomputes_after_a_library_change(counted, monkeypatch):
     study, calls, _ = counted
     study(1)
@@ -89,3 +98,45 @@ def test_cli_list_and_unknown_name(capsys):
 def test_cli_runs_as_a_module():
     res = subprocess.run([sys.executable, "-m", "driveline", "list"], capture_output=True, text=True)
     assert res.returncode == 0 and "fig10_mesh_force" in res.stdout
+
+
+def _tree_digest(folder):
+    import hashlib
+
+    h = hashlib.sha256()
+    for f in sorted(folder.rglob("*")):
+        if f.is_file():
+            h.update(f.name.encode())
+            h.update(f.read_bytes())
+    return h.hexdigest()
+
+
+def test_a_run_with_other_parameters_writes_beside_the_reference(tmp_path, monkeypatch):
+    import nbformat
+    import pandas as pd
+
+    from driveline._paths import DATA_DIR
+
+    monkeypatch.setattr(cli, "RUNS", tmp_path / "runs")
+    before = _tree_digest(DATA_DIR / "results")
+    assert cli.main(["run", "fig03", "-p", "num=101", "-p", "half_width=0.004"]) == 0
+    out = tmp_path / "runs" / "fig03_half_width=0.004_num=101"
+    curves = pd.read_csv(out / "fig03_curves.csv")
+    assert len(curves) == 101 and abs(curves.iloc[:, 0].abs().max() - 0.004) < 1e-12
+    committed = pd.read_csv(DATA_DIR / "results" / "fig03_curves.csv")
+    assert len(committed) != 101
+    # the executed notebook is kept, with the values it ran with
+    nb = nbformat.read(out / "fig03_unit_steps.ipynb", as_version=4)
+    injected = [c for c in nb.cells if "injected-parameters" in c.metadata.get("tags", [])]
+    assert len(injected) == 1 and "num = 101" in injected[0].source
+    assert _tree_digest(DATA_DIR / "results") == before
+
+
+def test_a_run_refuses_unknown_or_mistyped_parameters(capsys):
+    assert cli.main(["run", "fig07", "-p", "harmonic=8"]) == 2
+    err = capsys.readouterr().err
+    assert "no parameter 'harmonic'" in err and "harmonics (now 6)" in err
+    assert cli.main(["run", "fig07", "-p", "harmonics=eight"]) == 2
+    assert "must be like its value in the notebook (6: int)" in capsys.readouterr().err
+    assert cli.main(["run", "fig07", "-p", "harmonics"]) == 2
+    assert "NAME=VALUE" in capsys.readouterr().err

@@ -20,7 +20,7 @@ LAYERS = {
     "hbm": 4, "ns": 4, "exact": 4,
     "claims": 5, "cache": 5, "regression": 5, "rattle": 5,
     "studies": 6,
-    "plotting": 7, "report": 7,
+    "plotting": 7, "report": 7, "tables": 7,
     "cli": 8, "__main__": 8, "__init__": 8, "spectra": 8,
 }
 SIBLINGS = {frozenset({"hbm", "ns"}), frozenset({"hbm", "exact"}), frozenset({"ns", "exact"})}

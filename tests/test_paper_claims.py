@@ -74,8 +74,20 @@ def test_readme_table_is_the_registry():
 
     readme = (REPO_ROOT / "README.md").read_text()
     assert markdown_table() in readme, (
-        "README.md's table differs from the registry; paste the output of "
-        "`python -m driveline list --markdown` into it")
+        "README.md's table differs from the registry; run `python -m driveline readme`")
+
+
+def test_readme_picture_is_the_books_fig08_from_the_results(tmp_path):
+    """docs/fig08.png is what the book's plotting draws from data/results/fig08_sweep.csv."""
+    import matplotlib.image as mpimg
+    import numpy as np
+
+    from driveline.report import README_FIGURE, readme_figure
+
+    drawn = mpimg.imread(readme_figure(tmp_path / "fig08.png"))
+    shown = mpimg.imread(README_FIGURE)
+    assert drawn.shape == shown.shape and np.abs(drawn - shown).mean() < 2e-3, (
+        "docs/fig08.png is not the book's Fig. 8 from data/results/: run `python -m driveline readme`")
 
 
 def test_registry_chapters_are_in_the_book_and_results():
