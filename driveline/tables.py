@@ -108,7 +108,7 @@ def table(frame: pd.DataFrame, digits: int | Mapping[str, int] = 4, *, columns: 
     ----------
     frame : DataFrame
         The data, with units in the column names (``peak_force_N``). A
-        meaningful index is shown as columns; a plain 0..n index is dropped.
+        named or labelled index is shown as columns; unnamed row numbers are dropped.
     digits : int or mapping
         Significant digits, for every column or by column name (default 4).
     columns : list of str, optional
@@ -136,8 +136,11 @@ def table(frame: pd.DataFrame, digits: int | Mapping[str, int] = 4, *, columns: 
     if not isinstance(frame, pd.DataFrame):
         frame = pd.DataFrame(frame)
     df = frame.copy()
-    if not isinstance(df.index, pd.RangeIndex) or df.index.name is not None:
+    # a named or labelled index is data (shown as columns); an unnamed integer one is row numbers
+    if any(n is not None for n in df.index.names) or not pd.api.types.is_integer_dtype(df.index):
         df = df.reset_index()
+    else:
+        df = df.reset_index(drop=True)
     if columns is not None:
         missing = [c for c in columns if c not in df.columns]
         if missing:
