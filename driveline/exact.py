@@ -60,10 +60,7 @@ RESULT_STATUS = {
 }
 
 #: ExactSweep.status: what each value means
-SWEEP_STATUS = {
-    0: "every point reached its steady state",
-    1: "some points did not reach a steady state (see failures)",
-}
+SWEEP_STATUS = response.POINT_SWEEP_STATUS
 
 
 class _Mode:
@@ -691,7 +688,7 @@ def steady_state(
 
 
 @dataclass
-class ExactSweep:
+class ExactSweep(response.PointSweep):
     """A frequency sweep of exact steady states (the same table as the NS and HBM sweeps).
 
     Attributes
@@ -710,24 +707,6 @@ class ExactSweep:
     direction: str
     elapsed: float = 0.0
     system: Any = field(default=None, repr=False)
-
-    @property
-    def status(self) -> int:
-        return 0 if all(p.success for p in self.points) else 1
-
-    @property
-    def success(self) -> bool:
-        return self.status == 0
-
-    @property
-    def message(self) -> str:
-        bad = [p.omega_bar for p in self.points if not p.success]
-        return SWEEP_STATUS[self.status] + (f": {len(bad)} points, at omega_bar = {bad}" if bad else "")
-
-    @property
-    def failures(self) -> list[dict[str, Any]]:
-        return [{"omega_bar": p.omega_bar, "status": p.status, "message": p.message}
-                for p in self.points if not p.success]
 
     def to_frame(self) -> pd.DataFrame:
         """One row per converged point, with the columns of the NS and HBM sweep tables,

@@ -54,10 +54,7 @@ RESULT_STATUS = {
 }
 
 #: NSSweep.status: what each value means
-SWEEP_STATUS = {
-    0: "every point reached its steady state",
-    1: "some points did not reach a steady state (see failures)",
-}
+SWEEP_STATUS = response.POINT_SWEEP_STATUS
 
 
 # --------------------------------------------------------------------------
@@ -526,7 +523,7 @@ def steady_state(
 # sweeps
 # --------------------------------------------------------------------------
 @dataclass
-class NSSweep:
+class NSSweep(response.PointSweep):
     """A frequency sweep by time integration.
 
     Attributes
@@ -554,25 +551,6 @@ class NSSweep:
     elapsed: float = 0.0
     settings: dict[str, Any] = field(default_factory=dict)
     system: Any = field(default=None, repr=False)
-
-    @property
-    def status(self) -> int:
-        return 0 if all(p.success for p in self.points) else 1
-
-    @property
-    def success(self) -> bool:
-        return self.status == 0
-
-    @property
-    def message(self) -> str:
-        bad = [p.omega_bar for p in self.points if not p.success]
-        return SWEEP_STATUS[self.status] + (f": {len(bad)} points, at omega_bar = {bad}" if bad else "")
-
-    @property
-    def failures(self) -> list[dict[str, Any]]:
-        """The points that did not converge: omega_bar, status, message."""
-        return [{"omega_bar": p.omega_bar, "status": p.status, "message": p.message}
-                for p in self.points if not p.success]
 
     def to_frame(self) -> pd.DataFrame:
         """One row per converged point, in the order swept; the columns of

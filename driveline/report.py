@@ -16,7 +16,7 @@ from .claims import load_claims
 from .studies.registry import REGISTRY, chapter
 from .tables import table as _table
 
-__all__ = ["chapter_of", "reproduction_table", "styled", "figure_table", "procedure_summary", "scoreboard",
+__all__ = ["chapter_of", "reproduction_table", "figure_table", "procedure_summary", "scoreboard",
            "grouped", "STATUS_COLOURS", "readme_figure", "write_readme_table", "README_FIGURE"]
 
 #: the background of each verdict, everywhere the report shows one
@@ -135,19 +135,6 @@ def grouped(table: pd.DataFrame) -> _HTML:
         parts.append(f'<p style="margin:1.1em 0 0.2em 0;"><b>{head}</b></p>'
                      + _table(t, colours={"status": STATUS_COLOURS}, max_columns=5).to_html())
     return _HTML("".join(parts))
-
-
-def styled(table: pd.DataFrame):
-    """The report as one HTML table: status coloured, each row linked to its chapter."""
-    colours = STATUS_COLOURS
-    t = table.copy()
-    import html
-
-    for col in ("statement", "where", "paper", "ours", "tolerance"):
-        t[col] = t[col].astype(str).map(html.escape)
-    label = {c.notebook: c.paper for c in REGISTRY}
-    t["chapter"] = t["chapter"].map(lambda c: f'<a href="{c}.html">{label.get(c, c)}</a>' if c else "")
-    return _table(t, colours={"status": colours}, raw_html=tuple(t.columns), max_columns=len(t.columns))
 
 
 def figure_table() -> pd.DataFrame:

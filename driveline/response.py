@@ -31,6 +31,8 @@ from . import _validate as _v
 
 __all__ = [
     "REGIMES",
+    "POINT_SWEEP_STATUS",
+    "PointSweep",
     "PeriodicSolution",
     "classify_regime",
     "columns",
@@ -230,3 +232,41 @@ def harmonics_of_samples(x: ArrayLike, n_harmonics: int) -> tuple[NDArray, NDArr
     c = X[: n_harmonics + 1].copy()
     c[1:] *= 2.0  # a_k - i b_k
     return np.abs(c), np.angle(c)
+
+
+#: the statuses of a sweep of independent steady states (time integration, the exact solver)
+POINT_SWEEP_STATUS = {
+    0: "every point reached its steady state",
+    1: "some points did not reach a steady state (see failures)",
+}
+
+
+class PointSweep:
+    """What a sweep of steady states solved point by point derives from its ``points``:
+    ``status`` (:data:`POINT_SWEEP_STATUS`), ``success``, ``message`` and ``failures``.
+
+    The solvers' sweep classes (``ns.NSSweep``, ``exact.ExactSweep``) are
+    dataclasses with a ``points`` list of results that have ``success``,
+    ``status``, ``message`` and ``omega_bar``.
+    """
+
+    points: list
+
+    @property
+    def status(self) -> int:
+        return 0 if all(p.success for p in self.points) else 1
+
+    @property
+    def success(self) -> bool:
+        return self.status == 0
+
+    @property
+    def message(self) -> str:
+        bad = [p.omega_bar for p in self.points if not p.success]
+        return POINT_SWEEP_STATUS[self.status] + (f": {len(bad)} points, at omega_bar = {bad}" if bad else "")
+
+    @property
+    def failures(self) -> list[dict[str, Any]]:
+        """The points that did not converge: omega_bar, status, message."""
+        return [{"omega_bar": p.omega_bar, "status": p.status, "message": p.message}
+                for p in self.points if not p.success]

@@ -274,14 +274,11 @@ def load_assembly(path: str | Path) -> Assembly:
     if not inertias:
         raise SystemFileError(f"{file}: [[inertia]] must be given at least once, got none")
 
-    def units_of(t: _Table, ref: str) -> dict[str, str]:
-        return _units(inertias[ref])
-
     shafts = []
     for t in _tables(file, doc, "shaft"):
         nm = t.text("name")
         a, b = _between(t, inertias)
-        u = units_of(t, a)
+        u = _units(inertias[a])
         if b is not None and inertias[a].translational != inertias[b].translational:
             t.fail("between", "two coordinates of one kind (two inertias or two masses)", [a, b])
         k = t.number(u["stiffness"], positive=False, nonnegative=True)
@@ -317,7 +314,7 @@ def load_assembly(path: str | Path) -> Assembly:
     for t in _tables(file, doc, "contact"):
         nm = t.text("name")
         a, b = _between(t, inertias)
-        u = units_of(t, a)
+        u = _units(inertias[a])
         gap = t.number(f"gap_{u['x']}", nonnegative=True)
         side = t.raw("side", required=False, default=1)
         if side not in (1, -1) or isinstance(side, bool):
@@ -331,7 +328,7 @@ def load_assembly(path: str | Path) -> Assembly:
     for t in _tables(file, doc, "clearance"):
         nm = t.text("name")
         a, b = _between(t, inertias)
-        u = units_of(t, a)
+        u = _units(inertias[a])
         k = t.number(u["stiffness"], positive=True)
         law = _law(t, u["x"])
         fn = t.text("force_name", required=False)

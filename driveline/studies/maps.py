@@ -67,7 +67,9 @@ def rattle_maps(omega_bar: tuple[float, float, int] = (0.5, 1.5, 41),
     rows.append(verdict(
         "rattle_onset",
         f"no impacts at any omega_bar up to T_p1 = {lo:g} N m; impacts from {hi:g} N m",
-        holds=bool(np.isfinite(lo) and np.isfinite(hi) and lo < hi and (by_amp.index[by_amp > 0] >= hi).all()),
+        # a point without a steady state has no impact count: the threshold needs every point
+        holds=bool(m1.success and np.isfinite(lo) and np.isfinite(hi) and lo < hi
+                   and (by_amp.index[by_amp > 0] >= hi).all()),
         note="largest amplitude of the grid without an impact, smallest with one", claims=claims))
     f2 = m2.frame
     # the loaded pair at the largest fluctuation of the map: does it stay on its drive flank?
