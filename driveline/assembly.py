@@ -564,12 +564,6 @@ class AssembledSystem(System):
         w2 = sla.eigh(self.linear_stiffness(engaged), self.M, eigvals_only=True)
         return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi)
 
-    def equivalent_mass(self, element: int = 0) -> float:
-        """``1 / (d^T M^-1 d)`` of an element's deflection: the mass (or inertia) of its relative
-        motion [kg for a mesh; kg or kg m^2 for a contact]."""
-        d = self.elements[element].direction
-        return float(1.0 / (d @ np.linalg.solve(self.M, d)))
-
 
 # ------------------------------------------------------------------------------------------------
 # The paper's driveline: one assembly

@@ -19,6 +19,7 @@ import pandas as pd
 
 from . import _validate as _v
 from ._paths import paper_data_path
+from .smoothing import ModelIII
 
 __all__ = ["DrivelineParams", "UNIT_TO_SI", "load_paper_table"]
 
@@ -171,7 +172,7 @@ class DrivelineParams:
                 _v.integer("n", v, 2, even=True, hint="Model III's order (Eq. 8)")
             else:
                 _v.real(f.name, v, positive=f.name in _POSITIVE, nonnegative=f.name in _NON_NEGATIVE)
-        limit = self.b / (2 * (self.n - 1))
+        limit = ModelIII.eps2_limit(self.b, self.n)
         if not self.eps2 < limit:
             _v.fail("eps2", f"< b/(2(n-1)) = {limit:.3g} m for n = {self.n} (so that Model III's "
                     "B1 = b/2 - (n-1) eps2 > 0)", self.eps2, "pass a smaller eps2 or a smaller n")

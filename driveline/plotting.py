@@ -444,8 +444,9 @@ def _min_eps2_panel(ax, tab: pd.DataFrame, natural: list[str], n: int, b_m: floa
     paper = tab.drop_duplicates("harmonics").sort_values("harmonics")
     ax.plot(paper["harmonics"], paper["paper_eps2_m"] * MM, "s", color="tab:red", ms=8, mfc="none", mew=2,
             label="paper, Table 4")
-    ax.axhline(b_m / (2 * (n - 1)) * MM, color="0.3", ls="--", lw=1)
-    ax.annotate(f"Model III's limit for n = {n}: (n-1) $\\varepsilon_2$ < b/2", (Ns[0], b_m / (2 * (n - 1)) * MM),
+    limit = float(tab["limit_n20_m"].iloc[0])   # the study's ModelIII.eps2_limit(b, n)
+    ax.axhline(limit * MM, color="0.3", ls="--", lw=1)
+    ax.annotate(f"Model III's limit for n = {n}: (n-1) $\\varepsilon_2$ < b/2", (Ns[0], limit * MM),
                 xytext=(2, 3), textcoords="offset points", fontsize=8)
     ax.set_yscale("log")
     ax.set_xticks(Ns)

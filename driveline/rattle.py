@@ -93,16 +93,11 @@ def impacts(solution: Any, element: int | None = None) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=["t", "flank", "velocity"])
 
 
-def _equivalent_mass(system: Any, element: int) -> float:
-    d = system.elements[element].direction
-    return float(1.0 / (d @ np.linalg.solve(system.M, d)))
-
-
 def rattle_index(solution: Any, element: int | None = None) -> float:
     """The rattle index of a periodic solution [W] (see the module docstring)."""
     i = solution.system.regime_element if element is None else element
     imp = impacts(solution, i)
-    m = _equivalent_mass(solution.system, i)
+    m = solution.system.equivalent_mass(i)
     return float(0.5 * m * np.sum(imp["velocity"].to_numpy() ** 2) / solution.period)
 
 

@@ -50,6 +50,7 @@ __all__ = [
     "ModelI",
     "ModelII",
     "ModelIII",
+    "BACKLASH_MODELS",
     "step_tanh",
     "step_tanh_prime",
     "step_arctan",
@@ -370,13 +371,23 @@ class ModelIII(SmoothingModel):
         n = _v.integer("n", self.n, 2, even=True,
                        hint="an odd n makes delta negative between B1 and B2")
         object.__setattr__(self, "n", n)
-        limit = self.b / (2 * (n - 1))
+        limit = self.eps2_limit(self.b, n)
         if not self.eps2 < limit:
             _v.fail("eps2", f"< b/(2(n-1)) = {limit:.3g} m for b = {self.b:g} m and n = {n} "
                     "(so that B1 = b/2 - (n-1) eps2 > 0)", self.eps2,
                     "pass a smaller eps2 or a smaller n")
         if self.sigma is not None:
             _check_positive("sigma", self.sigma)
+
+    @staticmethod
+    def eps2_limit(b: float, n: int) -> float:
+        """The bound on eps2 [m]: Model III needs ``eps2 < b / (2 (n - 1))`` (so that
+        ``B1 = b/2 - (n-1) eps2 > 0``: the polynomial starts inside the clearance).
+
+        The one statement of Model III's domain; parameters, system files,
+        studies and figures ask it here.
+        """
+        return b / (2 * (n - 1))
 
     # -- derived quantities (Eqs. 8b-8e) -----------------------------------
     @property
@@ -442,3 +453,8 @@ class ModelIII(SmoothingModel):
     def delta_prime_switched(self, rho: ArrayLike, sigma: float | None = None) -> NDArray[np.float64]:
         """Exact derivative of :meth:`delta_switched` [-]."""
         return self._switched(rho, sigma)[1]
+
+
+#: the backlash models by key (the ``key`` of each class): the one table of model names
+BACKLASH_MODELS: dict[str, type[SmoothingModel]] = {
+    m.key: m for m in (ExactBacklash, ModelI, ModelII, ModelIII)}

@@ -348,6 +348,12 @@ class System:
         """d f_nl / d x; shape (ndof, ndof, ...)."""
         return self.nonlinear_force_and_jacobian(x)[1]
 
+    def equivalent_mass(self, element: int = 0) -> float:
+        """``1 / (d^T M^-1 d)`` of an element's deflection ``w = d . x``: the mass (or inertia) of
+        its relative motion [kg for a mesh in m; kg m^2 for an angle]."""
+        d = self.elements[element].direction
+        return float(1.0 / (d @ np.linalg.solve(self.M, d)))
+
     # -- what solvers may use beyond the matrices -----------------------------------
     @property
     def outputs(self) -> tuple[Output, ...]:

@@ -73,12 +73,12 @@ from typing import Any
 import numpy as np
 
 from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft
-from .smoothing import ExactBacklash, ModelI, ModelII, ModelIII, OneSidedContact, SmoothingModel
+from .smoothing import BACKLASH_MODELS, ExactBacklash, ModelIII, OneSidedContact, SmoothingModel
 
 __all__ = ["SystemFileError", "load_assembly", "load_system", "MODELS"]
 
 #: the backlash models a file may name
-MODELS = {"exact": ExactBacklash, "I": ModelI, "II": ModelII, "III": ModelIII}
+MODELS = BACKLASH_MODELS
 
 
 class SystemFileError(ValueError):
@@ -193,7 +193,7 @@ def _law(t: _Table, suffix: str) -> SmoothingModel:
     n = t.raw("n")
     if isinstance(n, bool) or not isinstance(n, int) or n < 2 or n % 2:
         t.fail("n", "an even integer >= 2 (Model III's order)", n)
-    if not eps2 < b / (2 * (n - 1)):
+    if not eps2 < ModelIII.eps2_limit(b, n):
         t.fail(f"backlash_{suffix}", f"larger than its smoothing: > 2 (n - 1) eps2 = {2 * (n - 1) * eps2:g} "
                "(so that Model III's polynomial starts inside the clearance, B1 > 0)", b)
     sw = t.number(f"sigma_switch_per_{suffix}", required=False)

@@ -23,8 +23,7 @@ def test_impacts_and_rattle_index_of_a_known_motion():
     A, h, om, m = 2.0, 1.0, 3.0, 0.5
     T = 2 * np.pi / om
     t = np.arange(20000) * T / 20000
-    system = SimpleNamespace(M=np.array([[m]]), regime_element=0,
-                             elements=(SimpleNamespace(direction=np.ones(1), law=dl.ExactBacklash(2 * h)),))
+    system = dl.ClearanceOscillator(m, 0.0, 1.0, dl.ExactBacklash(2 * h))
     sol = SimpleNamespace(system=system, period=T,
                           samples=lambda: (t, A * np.sin(om * t)[None], A * om * np.cos(om * t)[None]))
     imp = rattle.impacts(sol)

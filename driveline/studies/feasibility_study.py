@@ -15,7 +15,7 @@ from ..cache import cached
 from ..claims import claims_frame, load_claims, load_paper_tables, verdict
 from ..hbm import default_n_time
 from ..params import DrivelineParams
-from ..smoothing import ModelI, ModelII, ModelIII
+from ..smoothing import BACKLASH_MODELS, ModelIII
 from ..assembly import Driveline
 from ._base import Study, branch_gap, branch_values, paper_params, require, sweep_frame
 
@@ -25,7 +25,7 @@ __all__ = ["PROTOCOL", "MODELS", "RANGE", "Procedure", "BASE", "PROCEDURES", "TA
            "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy"]
 
 #: the smoothing models of Table 3, by key
-MODELS = {"I": ModelI, "II": ModelII, "III": ModelIII}
+MODELS = {k: BACKLASH_MODELS[k] for k in ("I", "II", "III")}
 
 #: the range every procedure sweeps
 RANGE = (0.5, 1.5)
@@ -288,7 +288,7 @@ def _bisection_task(params: DrivelineParams, harmonics: int, proc: Procedure, lo
     between it and the decade below until their ratio is below 1 + ``rtol``.
     Returns every evaluation as a row (``phase`` "scan" or "bisection").
     """
-    limit = params.b / (2 * (params.n - 1))
+    limit = ModelIII.eps2_limit(params.b, params.n)
     rows: list[dict[str, Any]] = []
 
     def feasible(e: float, phase: str) -> bool:
@@ -348,7 +348,7 @@ def eps2_bisection(params: DrivelineParams | None = None, harmonics: tuple[int, 
 
 def min_eps2_table(bis: pd.DataFrame, params: DrivelineParams, lo: float) -> pd.DataFrame:
     """Per procedure and N: the smallest feasible eps2 found and the largest infeasible one below it."""
-    limit = params.b / (2 * (params.n - 1))
+    limit = ModelIII.eps2_limit(params.b, params.n)
     paper = paper_table4()
     rows = []
     for (fam, proc, N), g in bis.groupby(["family", "procedure", "harmonics"], sort=False):
