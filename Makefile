@@ -3,6 +3,7 @@
 #   make test   set up .venv and Chromium, run every test (they execute every notebook too)
 # Also:
 #   make fast   the fast layer only (pytest -m "not book"), for the edit-test loop
+#   make lint   ruff (configured in pyproject.toml) over the tree
 #   make chromium   Debian's chromium and chromium-driver, for the browser test
 #   make lab    JupyterLab on the book's notebooks (LAB_ARGS="--port=8890" to pass options)
 # .venv is (re)created from environment.txt when it is missing or older than
@@ -13,7 +14,7 @@ VENV   := .venv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 
-.PHONY: book test fast chromium lab clean
+.PHONY: book test fast lint chromium lab clean
 
 $(STAMP): environment.txt pyproject.toml
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
@@ -38,6 +39,9 @@ test: $(STAMP) chromium
 
 fast: $(STAMP)
 	$(PY) -m pytest -m "not book"
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
 
 # JupyterLab from the pinned environment, opened on book/: every chapter's first cell is its
 # parameters (or rerun one from the shell: python -m driveline run fig07 -p harmonics=8)

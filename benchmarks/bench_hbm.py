@@ -51,7 +51,7 @@ def main() -> None:
         fails = 0
         for w in ws:
             f = hb.scaled(omega_bar=w)
-            z, info, ier, _ = fsolve(lambda u: f(u, 1.0, False)[0], z, xtol=1e-12, full_output=True)
+            z, info, ier, _ = fsolve(lambda u, f=f: f(u, 1.0, False)[0], z, xtol=1e-12, full_output=True)
             fails += ier != 1
         return fails
 

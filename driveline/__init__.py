@@ -4,55 +4,65 @@ Paper: "Effect and feasibility analysis of the smoothening functions for
 clearance-type nonlinearity in a practical driveline system". SI units
 throughout (m, rad, N, N m, kg m^2, s); see each function's docstring.
 
-Layers (imports go from a layer to the ones below it only):
-
-* core: ``params``, ``smoothing``, ``_kernels``, ``system``, ``assembly``
-  (systems from components; the paper's ``Driveline``), ``systemfile``;
-* ``response``: any periodic solution -> time histories, statistics, tables;
-* solvers: ``linear``, ``continuation``, ``hbm``, ``ns`` (siblings: neither
-  imports the other);
-* ``studies``: the paper's figures and tables, and their registry;
-* repro: ``claims``, ``regression``, ``cache``, ``report``, ``cli``;
-  ``plotting`` draws the studies' tables.
+The package is layered (the physics; the response of any solution; what the
+solvers share; the solvers ``hbm``, ``ns`` and ``exact``, siblings; the
+paper's studies; the book's figures, tables and report; the command line):
+the layers and their modules are the table in ``book/design.md``, which
+``tests/test_layers.py`` reads and checks every import against.
 """
 
-from ._paths import REPO_ROOT, results_path
-from .params import DrivelineParams, load_paper_table
-from .smoothing import Cubic, ExactBacklash, ForceLaw, ModelI, ModelII, ModelIII, OneSidedContact, SmoothingModel
-from .system import (
-    ClearanceOscillator,
-    DuffingOscillator,
-    Excitation,
-    LinearSystem,
-    MechanicalSystem,
-    NonlinearElement,
-    Output,
-    System,
-)
-from .assembly import (
-    AssembledSystem,
-    Assembly,
-    Clearance,
-    Contact,
-    Drag,
-    Driveline,
-    Inertia,
-    Load,
-    Mesh,
-    Shaft,
-)
-from . import response, linear, continuation, hbm, ns, exact, spectra
-from . import claims, studies, report, tables, systemfile, rattle, parallel
+__version__ = "0.3.0"
 
-__version__ = "0.2.0"
+from . import (
+                        claims,
+                        continuation,
+                        exact,
+                        hbm,
+                        linear,
+                        ns,
+                        parallel,
+                        rattle,
+                        report,
+                        response,
+                        studies,
+                        systemfile,
+                        tables,
+)
+from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft
+from .paper import Driveline, paper_assembly
+from .params import DrivelineParams, load_paper_table
+from .paths import REPO_ROOT, results_path
+from .smoothing import (
+                        BACKLASH_MODELS,
+                        Cubic,
+                        ExactBacklash,
+                        ForceLaw,
+                        ModelI,
+                        ModelII,
+                        ModelIII,
+                        OneSidedContact,
+                        SmoothingModel,
+)
+from .system import (
+                        ClearanceOscillator,
+                        DuffingOscillator,
+                        Excitation,
+                        LinearSystem,
+                        MechanicalSystem,
+                        NonlinearElement,
+                        Output,
+                        System,
+)
 
 __all__ = [
+    "__version__",
     "REPO_ROOT",
     "results_path",
     "DrivelineParams",
     "load_paper_table",
     "ForceLaw",
     "SmoothingModel",
+    "BACKLASH_MODELS",
     "ExactBacklash",
     "ModelI",
     "ModelII",
@@ -65,6 +75,7 @@ __all__ = [
     "MechanicalSystem",
     "System",
     "Driveline",
+    "paper_assembly",
     "ClearanceOscillator",
     "DuffingOscillator",
     "LinearSystem",
@@ -77,4 +88,17 @@ __all__ = [
     "Clearance",
     "Drag",
     "Load",
+    "response",
+    "linear",
+    "continuation",
+    "hbm",
+    "ns",
+    "exact",
+    "claims",
+    "studies",
+    "report",
+    "tables",
+    "systemfile",
+    "rattle",
+    "parallel",
 ]

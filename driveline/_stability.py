@@ -17,7 +17,7 @@ import math
 import numpy as np
 from numpy.typing import ArrayLike
 
-__all__ = ["TOL", "stable_exponents", "stable_multipliers"]
+__all__ = ["TOL", "stable_exponents", "stable_multipliers", "unstable_count"]
 
 #: growth allowed per radian of the response's fundamental
 TOL = 1e-6
@@ -33,3 +33,9 @@ def stable_multipliers(multipliers: ArrayLike) -> bool:
     """True when every Floquet multiplier has modulus below ``exp(2 pi TOL)``."""
     mu = np.asarray(multipliers)
     return bool(np.all(np.abs(mu) < math.exp(2 * math.pi * TOL)))
+
+
+def unstable_count(multipliers: ArrayLike) -> int:
+    """How many Floquet multipliers have modulus at or above ``exp(2 pi TOL)`` (0: stable)."""
+    mu = np.asarray(multipliers)
+    return int(np.sum(np.abs(mu) >= math.exp(2 * math.pi * TOL)))

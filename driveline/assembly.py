@@ -38,8 +38,8 @@ eliminated by the Schur complement of the transformed mass matrix, which
 does not depend on how ``q`` is chosen. Their equations only set the
 rigid-body acceleration, which enters the reduced equations as a constant
 inertial load. For the paper's driveline this is the reduction of Eq. (1) to
-(delta1, delta2, delta3); :class:`driveline.system.Driveline` is built this
-way.
+(delta1, delta2, delta3); :class:`driveline.paper.Driveline` is built this
+way (the paper's driveline lives in :mod:`driveline.paper`: this module knows no paper).
 
 Units are SI; a rotational coordinate's force is a torque [N m], a
 translational one's a force [N]. A mesh's deflection and force are in m and N
@@ -54,15 +54,13 @@ from typing import Mapping
 
 import numpy as np
 import scipy.linalg as sla
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 
 from . import _validate as _v
-from .params import DrivelineParams
-from .smoothing import ModelIII, OneSidedContact, SmoothingModel
-from .system import Excitation, NonlinearElement, Output, System, _check_x
+from .smoothing import OneSidedContact, SmoothingModel
+from .system import Excitation, NonlinearElement, Output, System
 
-__all__ = ["Inertia", "Shaft", "Mesh", "Contact", "Clearance", "Drag", "Load", "Assembly", "AssembledSystem",
-           "Driveline", "paper_assembly"]
+__all__ = ["Inertia", "Shaft", "Mesh", "Contact", "Clearance", "Drag", "Load", "Assembly", "AssembledSystem"]
 
 
 @dataclass(frozen=True)
@@ -563,206 +561,3 @@ class AssembledSystem(System):
         :meth:`linear_stiffness`)."""
         w2 = sla.eigh(self.linear_stiffness(engaged), self.M, eigvals_only=True)
         return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi)
-
-
-# ------------------------------------------------------------------------------------------------
-# The paper's driveline: one assembly
-
-
-def paper_assembly(params: DrivelineParams, backlash: SmoothingModel) -> Assembly:
-    """The driveline of Eq. (1) as an :class:`Assembly`: four inertias, the clutch damper and the
-    drive shaft, the unloaded gear pair, three drags and the engine torque (Tables 1-2, Eq. 2).
-
-    The reduced coordinates are named as the paper's: ``delta1`` (the clutch
-    damper's twist), ``delta2`` (the mesh deflection rho_u) and ``delta3``
-    (the drive shaft's twist). The unloaded gear's coordinate turns backwards
-    (rho = R_iu theta_ie + R_ou theta_ou), so its drag acts in that
-    coordinate's positive sense: a drag of ``-T_Du``.
-    """
-    p = params
-    return Assembly(
-        name="the paper's driveline (Tables 1-2)",
-        inertias=(Inertia("flywheel", p.I_f), Inertia("input", p.I_ie), Inertia("unloaded", p.I_ou),
-                  Inertia("vehicle", p.I_ve)),
-        shafts=(Shaft("delta1", ("flywheel", "input"), p.k_f, p.cf),
-                Shaft("delta3", ("input", "vehicle"), p.k_ve, p.cve)),
-        meshes=(Mesh("delta2", ("input", "unloaded"), (p.R_iu, p.R_ou), p.k_g, backlash, p.cg, "F_gu"),),
-        drags=(Drag("input", p.T_Di), Drag("unloaded", -p.T_Du), Drag("vehicle", p.T_Dve)),
-        loads=(Load("flywheel", p.T_m, {1: p.T_p1 * np.exp(1j * p.phi_p1)} if p.T_p1 > 0 else {}),),
-        reference_frequency=p.f_N,
-        coordinates=("delta1", "delta2", "delta3"),
-        source=p.source,
-    )
-
-
-class Driveline(AssembledSystem):
-    """The paper's 4-DOF driveline (Eq. 1) in relative coordinates: :func:`paper_assembly`, reduced.
-
-    The absolute angles theta = (theta_f, theta_ie, theta_ou, theta_ve) [rad]
-    give delta1 = theta_f - theta_ie [rad], delta2 = rho_u = R_iu theta_ie +
-    R_ou theta_ou [m], delta3 = theta_ie - theta_ve [rad]; the motion that
-    changes none of them is the rigid-body mode, eliminated exactly by the
-    assembly's reduction (K and C annihilate it, the mesh force does no work on
-    it, so its equation only sets the rigid-body acceleration). The imbalance
-    of Eq. (3) (0.12 N m) only accelerates the rigid body and enters the
-    reduced equations as a constant inertial load.
-
-    Parameters
-    ----------
-    params : DrivelineParams
-        The physical parameters (SI), the one source of b, sigma_g, eps2 and n.
-    backlash : SmoothingModel or model class, optional
-        The backlash model of the mesh. Default: Model III built from the
-        parameters (``params.smoothing_model(ModelIII)``, the paper's working
-        model). A class (``dl.ModelI``) is built from the parameters the same
-        way. A model instance must agree with the parameters (its ``b``, and
-        ``sigma``, ``eps2``, ``n`` where it has them); a contradiction is a
-        ``ValueError`` naming both values.
-
-    Attributes
-    ----------
-    M, C, K : ndarray, shape (3, 3)
-        Reduced mass, damping and stiffness; rows/columns in the order
-        (delta1 [rad], delta2 [m], delta3 [rad]). K holds k_f and k_ve only;
-        the mesh stiffness is the nonlinear element ``"delta2"`` (force ``F_gu``).
-    excitation : Excitation
-        Reduced generalised force (engine torque, drag torques, and the
-        inertial load of the rigid-body acceleration).
-    omega_ref : float
-        ``2 pi f_N`` [rad/s].
-    """
-
-    def __init__(self, params: DrivelineParams, backlash: SmoothingModel | type | None = None) -> None:
-        if not isinstance(params, DrivelineParams):
-            _v.fail("params", "a DrivelineParams", type(params).__name__,
-                    "use dl.DrivelineParams.paper() or its replace()")
-        if backlash is None:
-            backlash = params.smoothing_model(ModelIII)
-        elif isinstance(backlash, type):
-            backlash = params.smoothing_model(backlash)
-        if not isinstance(backlash, SmoothingModel):
-            _v.fail("backlash", "a backlash model (dl.ModelIII, dl.ModelI, dl.ModelII, dl.ExactBacklash) "
-                    "or one of those classes", backlash,
-                    "the solvers evaluate the mesh through the model's compiled kernel")
-        conflicts = params.model_conflicts(backlash)
-        if conflicts:
-            raise ValueError(
-                "; ".join(conflicts) + ": parameters have one source; build the model from them, "
-                f"e.g. Driveline(p.replace(...), dl.{type(backlash).__name__})")
-        self.params = params
-        self.backlash = backlash
-        super().__init__(paper_assembly(params, backlash))
-
-    @property
-    def T(self) -> NDArray[np.float64]:
-        """theta = T (delta1, delta2, delta3, q): the reduction's transformation (q the rigid motion)."""
-        return self._T
-
-    @property
-    def outputs(self) -> tuple[Output, ...]:
-        """delta1 (max, mean, min), delta2 (max, mean, min, RMS), delta3, and F_gu (max, min as ``force_*``)."""
-        e = np.eye(3)
-        return (
-            Output("delta1", "rad", combination=e[0], statistics=("max", "mean", "min")),
-            Output("delta2", "m", combination=e[1]),
-            Output("delta3", "rad", combination=e[2], statistics=()),
-            Output("F_gu", "N", element=0, statistics=("max", "min"), stem="force"),
-        )
-
-    # -- the full model of Eq. (1) -------------------------------------------
-    def full_matrices(self) -> tuple[NDArray, NDArray, NDArray]:
-        """M, C, K of Eq. (1b-1d) in absolute coordinates (4x4, SI)."""
-        p = self.params
-        M = np.diag([p.I_f, p.I_ie, p.I_ou, p.I_ve])
-        cf, cve, cg = p.cf, p.cve, p.cg
-        C = np.array(
-            [
-                [cf, -cf, 0.0, 0.0],
-                [-cf, cf + cg * p.R_iu**2 + cve, cg * p.R_iu * p.R_ou, -cve],
-                [0.0, cg * p.R_iu * p.R_ou, cg * p.R_ou**2, 0.0],
-                [0.0, -cve, 0.0, cve],
-            ]
-        )
-        K = np.array(
-            [
-                [p.k_f, -p.k_f, 0.0, 0.0],
-                [-p.k_f, p.k_f + p.k_ve, 0.0, -p.k_ve],
-                [0.0, 0.0, 0.0, 0.0],
-                [0.0, -p.k_ve, 0.0, p.k_ve],
-            ]
-        )
-        return M, C, K
-
-    def full_nonlinear_force(self, theta: ArrayLike) -> NDArray[np.float64]:
-        """f_n(theta) of Eq. (1e) [N m], including the drag torques; shape (4, ...)."""
-        p = self.params
-        th = _check_x(theta, 4)
-        F = self.mesh_force(p.R_iu * th[1] + p.R_ou * th[2])
-        return np.stack(
-            [
-                np.zeros_like(F),
-                p.R_iu * F + p.T_Di,
-                p.R_ou * F - p.T_Du,
-                np.full_like(F, p.T_Dve),
-            ]
-        )
-
-    def full_excitation(self, t: ArrayLike, omega: float) -> NDArray[np.float64]:
-        """T_E(t) of Eqs. (1f, 2) [N m]; shape (4, *t.shape)."""
-        p = self.params
-        t = np.asarray(t, dtype=float)
-        TE = p.T_m + p.T_p1 * np.cos(omega * t + p.phi_p1)
-        z = np.zeros_like(TE)
-        return np.stack([TE, z, z, z])
-
-    def to_relative(self, theta: ArrayLike) -> NDArray[np.float64]:
-        """(delta1, delta2, delta3) from absolute angles theta (shape (4, ...))."""
-        p = self.params
-        th = _check_x(theta, 4)
-        return np.stack([th[0] - th[1], p.R_iu * th[1] + p.R_ou * th[2], th[1] - th[3]])
-
-    # -- the mesh -------------------------------------------------------------
-    def mesh_force(self, rho: ArrayLike) -> NDArray[np.float64]:
-        """Gear mesh force F_gu = k_g delta(rho) [N] (stiffness part; > 0 on the driving flank)."""
-        return self.params.k_g * self.backlash.delta(rho)
-
-    # -- linear analysis ------------------------------------------------------
-    def modal_damping_ratios(self, engaged: bool = True) -> NDArray[np.float64]:
-        """Damping ratios phi^T C phi / (2 omega phi^T M phi) of the undamped modes [-].
-
-        Modes of zero frequency get ``nan``.
-        """
-        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
-        w = np.sqrt(np.clip(w2, 0.0, None))
-        num = np.einsum("ij,ik,kj->j", V, self.C, V)
-        den = 2.0 * w * np.einsum("ij,ik,kj->j", V, self.M, V)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            return np.where(w > 0, num / den, np.nan)
-
-    def modal_damping_for(self, zeta: float = 0.05, engaged: bool = False) -> dict[str, float]:
-        """The c_f, c_ve that give ``zeta`` on both low elastic modes (c_g kept).
-
-        Solves the 2x2 linear system of the two lowest elastic modes' modal
-        damping for (c_f, c_ve). For the paper's parameters it returns a
-        negative c_f: a literal 5 % on both modes is not physical.
-
-        Returns
-        -------
-        dict
-            ``c_f`` [N m s/rad], ``c_ve`` [N m s/rad], and the two mode
-            frequencies ``f1``, ``f2`` [Hz] used.
-        """
-        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
-        order = np.argsort(w2)
-        elastic = [i for i in order if w2[i] > 1e-6 * w2.max()][:2]
-        A, rhs = [], []
-        p = self.params
-        for i in elastic:
-            v = V[:, i]
-            A.append([v[0] ** 2, v[2] ** 2])  # c_f acts on delta1, c_ve on delta3
-            rhs.append(2 * zeta * np.sqrt(w2[i]) * (v @ self.M @ v) - p.cg * v[1] ** 2)
-        c_f, c_ve = np.linalg.solve(np.array(A), np.array(rhs))
-        f = np.sqrt(w2[elastic]) / (2 * np.pi)
-        return {"c_f": float(c_f), "c_ve": float(c_ve), "f1": float(f[0]), "f2": float(f[1])}
-
-

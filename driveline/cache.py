@@ -26,7 +26,7 @@ import tempfile
 from pathlib import Path
 from typing import Any, Callable
 
-from ._paths import DATA_DIR, REPO_ROOT
+from .paths import DATA_DIR, REPO_ROOT
 
 __all__ = ["cached", "cache_dir", "key_for", "source_hash", "enabled"]
 

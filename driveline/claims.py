@@ -23,7 +23,7 @@ from typing import Any
 
 import pandas as pd
 
-from ._paths import paper_data_path
+from .paths import paper_data_path
 
 __all__ = ["Claim", "STATUSES", "load_claims", "load_paper_tables", "threshold", "verdict", "claims_frame"]
 

@@ -25,7 +25,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from ._paths import DATA_DIR, REPO_ROOT
+from .paths import DATA_DIR, REPO_ROOT
 from .studies.registry import REGISTRY, chapter
 
 BOOK = REPO_ROOT / "book"
@@ -257,8 +257,9 @@ def _map(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
-    from . import plotting
     import matplotlib
+
+    from . import plotting
 
     matplotlib.use("Agg")
     x = "speed_rpm" if args.speed_rpm else "omega_bar"

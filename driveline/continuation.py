@@ -23,8 +23,8 @@ from numpy.typing import NDArray
 from . import _validate as _v
 from ._newton import newton
 
-__all__ = ["ContinuationPath", "pseudo_arclength", "MESSAGES", "END", "STEP_MIN", "MAX_STEPS",
-           "TURNED_BACK"]
+__all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "correct", "locate_fold", "MESSAGES", "END",
+           "STEP_MIN", "MAX_STEPS", "TURNED_BACK"]
 
 #: ContinuationPath.status values
 END, STEP_MIN, MAX_STEPS, TURNED_BACK = 0, 1, 2, 3
@@ -81,7 +81,22 @@ class ContinuationPath:
         return self.nfev
 
 
-def _tangent(Ju: NDArray, Jl: NDArray, prev: NDArray) -> NDArray:
+def tangent(Ju: NDArray, Jl: NDArray, prev: NDArray) -> NDArray:
+    """The unit tangent of the branch ``r(u, lam) = 0`` at a point, oriented like ``prev``.
+
+    Parameters
+    ----------
+    Ju, Jl : ndarray
+        ``dr/du`` (n x n) and ``dr/dlam`` (n) at the point.
+    prev : ndarray, shape (n + 1,)
+        A direction the tangent must not oppose (the previous tangent, or a
+        secant along the path); it also closes the bordered system.
+
+    Returns
+    -------
+    ndarray, shape (n + 1,)
+        ``(du, dlam)`` of unit length with ``tangent @ prev >= 0``.
+    """
     n = Ju.shape[0]
     A = np.empty((n + 1, n + 1))
     A[:n, :n] = Ju
@@ -95,6 +110,98 @@ def _tangent(Ju: NDArray, Jl: NDArray, prev: NDArray) -> NDArray:
         t = np.linalg.lstsq(A, rhs, rcond=None)[0]
     t /= np.linalg.norm(t)
     return t if t @ prev >= 0 else -t
+
+
+def correct(fun: Fun, pred: NDArray, t: NDArray, tol: float = 1e-10, max_iter: int = 12,
+            max_halvings: int = 30):
+    """The pseudo-arclength corrector: Newton on ``r(u, lam) = 0`` and ``t . (v - pred) = 0``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(u, lam, jacobian=True) -> (r, dr/du, dr/dlam)``.
+    pred : ndarray, shape (n + 1,)
+        The predicted point ``(u, lam)``; the corrected one lies on the plane
+        through it normal to ``t``.
+    t : ndarray, shape (n + 1,)
+        The plane's normal (the tangent of the predictor).
+    tol, max_iter, max_halvings
+        Newton's tolerance on ``||r||``, iterations and line-search halvings.
+
+    Returns
+    -------
+    NewtonResult
+        ``x`` the corrected ``(u, lam)``; ``jacobian`` the bordered Jacobian
+        there (its first n rows are ``[dr/du, dr/dlam]``).
+    """
+    n = pred.size - 1
+
+    def aug(v, jacobian=True):
+        rr, JJu, JJl = fun(v[:n], v[n], jacobian)
+        G = np.concatenate([rr, [t @ (v - pred)]])
+        if not jacobian:
+            return G, None
+        JG = np.empty((n + 1, n + 1))
+        JG[:n, :n] = JJu
+        JG[:n, n] = JJl
+        JG[n] = t
+        return G, JG
+
+    return newton(aug, pred, tol, max_iter, max_halvings)
+
+
+def locate_fold(fun: Fun, a: NDArray, t: NDArray, b: NDArray, tol: float = 1e-12, max_bisections: int = 60,
+                newton_tol: float = 1e-10, max_iter: int = 20) -> tuple[NDArray, float, bool]:
+    """A fold (turning point in lam) of the branch between two of its points, by bisection.
+
+    From ``a`` along its tangent ``t``, points of the branch are corrected on
+    planes normal to ``t`` at distance h; h is bisected on the sign of the
+    lam component of the branch's tangent there until the bracket is below
+    ``tol`` relative to the distance of ``a`` and ``b``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(u, lam, jacobian=True) -> (r, dr/du, dr/dlam)``.
+    a, b : ndarray, shape (n + 1,)
+        Two consecutive points ``(u, lam)`` of the branch whose tangents' lam
+        components differ in sign.
+    t : ndarray, shape (n + 1,)
+        The unit tangent at ``a``, oriented along the path.
+    tol, max_bisections
+        Relative width of the final bracket; most bisections.
+    newton_tol, max_iter
+        The corrector's tolerance and iterations.
+
+    Returns
+    -------
+    point : ndarray
+        The branch point nearest the fold found.
+    bracket : float
+        The final bracket's width in lam.
+    complete : bool
+        False when a corrector failed before the bracket reached ``tol``.
+    """
+    n = a.size - 1
+    lo, hi = 0.0, float(t @ (b - a))
+    width = hi
+    best = np.array(b, dtype=float)
+    complete = False
+    for _ in range(max_bisections):
+        h = 0.5 * (lo + hi)
+        res = correct(fun, a + h * t, t, newton_tol, max_iter)
+        if not res.success:
+            break
+        best = res.x
+        tv = tangent(res.jacobian[:n, :n], res.jacobian[:n, n], t)
+        if np.sign(tv[-1]) == np.sign(t[-1]):
+            lo = h
+        else:
+            hi = h
+        if hi - lo < tol * width:
+            complete = True
+            break
+    return best, abs(float(t[-1]) * (hi - lo)), complete
 
 
 def pseudo_arclength(
@@ -157,7 +264,7 @@ def pseudo_arclength(
     n = u.size
     prev = np.zeros(n + 1)
     prev[n] = direction
-    t = _tangent(Ju, Jl, prev)
+    t = tangent(Ju, Jl, prev)
     path.u.append(u.copy())
     path.lam.append(lam)
     path.iters.append(0)
@@ -165,19 +272,7 @@ def pseudo_arclength(
     end = hi
     for _ in range(max_steps):
         pred = np.concatenate([u, [lam]]) + h * t
-
-        def aug(v, jacobian=True, pred=pred, t=t):
-            rr, JJu, JJl = fun(v[:n], v[n], jacobian)
-            G = np.concatenate([rr, [t @ (v - pred)]])
-            if not jacobian:
-                return G, None
-            JG = np.empty((n + 1, n + 1))
-            JG[:n, :n] = JJu
-            JG[:n, n] = JJl
-            JG[n] = t
-            return G, JG
-
-        res = newton(aug, pred, tol, max_iter, max_halvings)
+        res = correct(fun, pred, t, tol, max_iter, max_halvings)
         path.iterations += res.iterations
         path.nfev += res.nfev
         ok = res.success
@@ -185,7 +280,7 @@ def pseudo_arclength(
             v = res.x
             # the corrector's last Jacobian is the one at the accepted point
             JG = res.jacobian
-            t_new = _tangent(JG[:n, :n], JG[:n, n], t)
+            t_new = tangent(JG[:n, :n], JG[:n, n], t)
             if t_new @ t < min_cos and h > h_min:
                 # a sharp turn: retry shorter, down to h_min, where a genuine
                 # corner of the branch (the AFT residual is only piecewise

@@ -33,6 +33,7 @@ stops the solver with a status.
 from __future__ import annotations
 
 import cmath
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -40,23 +41,24 @@ from typing import Any, Callable
 
 import numpy as np
 import pandas as pd
-from numba import njit
 import scipy.linalg as sla
+from numba import njit
 from numpy.typing import NDArray
 
-from . import _stability, linear, response
 from . import _validate as _v
+from . import linear, response
+from .response import Status
 from .system import MechanicalSystem
 
 __all__ = ["ExactResult", "ExactSweep", "steady_state", "sweep", "period_map", "RESULT_STATUS",
            "SWEEP_STATUS"]
 
-#: ExactResult.status: what each value means
+#: ExactResult.status: the statuses it can return (:class:`driveline.response.Status`) and their words
 RESULT_STATUS = {
-    0: "periodic steady state reached",
-    1: "shooting did not converge within max_iter",
-    2: "chattering: more events in one period than max_events",
-    3: "the state became non-finite",
+    Status.CONVERGED: "periodic steady state reached",
+    Status.MAX_ITER: "shooting did not converge within max_iter",
+    Status.CHATTERING: "chattering: more events in one period than max_events",
+    Status.NON_FINITE: "the state became non-finite",
 }
 
 #: ExactSweep.status: what each value means
@@ -459,8 +461,9 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
 
 
 @dataclass
-class ExactResult:
-    """The exact periodic steady state of a piecewise-linear system (scipy-style result).
+class ExactResult(response.PeriodicResult):
+    """The exact periodic steady state of a piecewise-linear system (scipy-style result; the
+    fields of :class:`driveline.response.PeriodicResult`).
 
     Attributes
     ----------
@@ -469,21 +472,23 @@ class ExactResult:
     omega_bar : float
     success : bool
         ``status == 0``.
-    status : int
+    status : Status
         0 periodic steady state reached; 1 shooting did not converge within
-        max_iter; 2 chattering: more events in one period than max_events; 3
+        max_iter; 7 chattering: more events in one period than max_events; 4
         the state became non-finite (see :data:`RESULT_STATUS`).
     message : str
     iterations : int
         Newton iterations of the shooting.
+    nfev, njev : int
+        Period maps evaluated, and of them with the monodromy matrix.
     residual : float
         Scaled change of the state over the period.
     events : DataFrame
         One row per contact event of the period: ``t`` [s], ``element``,
         ``boundary`` [m], ``direction`` (+1 crossing upwards), ``velocity``
         (rate of the deflection there [m/s]).
-    floquet_multipliers : ndarray
-        Eigenvalues of the monodromy matrix.
+    multipliers : ndarray or None
+        Eigenvalues of the monodromy matrix (None unless converged).
     stable : bool or None
         The criterion of :mod:`driveline._stability`.
     grazing : bool
@@ -492,36 +497,36 @@ class ExactResult:
         of the clearance of a boundary without crossing it.
     elapsed : float
         Wall time [s].
+    settings : dict
+        The settings of :func:`steady_state`.
     """
 
     system: Any = field(repr=False)
     y0: NDArray[np.float64] = field(repr=False)
     omega_bar: float
     success: bool
-    status: int
+    status: Status
     message: str
     iterations: int = 0
     residual: float = math.nan
     events: pd.DataFrame = field(default_factory=pd.DataFrame, repr=False)
-    floquet_multipliers: NDArray[np.complex128] | None = None
+    multipliers: NDArray[np.complex128] | None = None
+    stable: bool | None = None
     grazing: bool = False
+    nfev: int = 0
+    njev: int = 0
     elapsed: float = 0.0
+    settings: dict[str, Any] = field(default_factory=dict, repr=False)
     _segments: list = field(default_factory=list, repr=False)
     _ex: Any = field(default=None, repr=False)
 
-    @property
-    def omega(self) -> float:
-        return self.omega_bar * self.system.omega_ref
+    def __post_init__(self) -> None:
+        self._set_multipliers(self.multipliers)
 
     @property
-    def period(self) -> float:
-        return 2 * math.pi / self.omega
-
-    @property
-    def stable(self) -> bool | None:
-        if self.floquet_multipliers is None:
-            return None
-        return _stability.stable_multipliers(self.floquet_multipliers)
+    def start_state(self) -> NDArray[np.float64]:
+        """The periodic state at t = 0 (where a neighbouring point's shooting starts)."""
+        return self.y0.copy()
 
     def __call__(self, t: NDArray[np.float64]) -> NDArray[np.float64]:
         """The state (x, v) at times t within the period [s], shape (2 ndof, t.size)."""
@@ -570,24 +575,8 @@ class ExactResult:
         return float(min(vals)), float(max(vals))
 
     def time_history(self, n_points: int = 4096) -> pd.DataFrame:
-        """One period: ``t`` [s] and every output of the system."""
-        t, X, V = self.samples(n_points)
-
-        class _S:
-            system = self.system
-
-            def samples(_self):
-                return t, X, V
-
-        return response.time_history(_S())
-
-    def stats(self) -> dict[str, Any]:
-        """The sweep-table statistics (see :func:`driveline.response.stats`), extremes exact."""
-        return response.stats(self)
-
-    def row(self) -> dict[str, Any]:
-        """One row of a sweep table (``iterations``: shooting iterations)."""
-        return response.row(self)
+        """One period at ``n_points`` instants: ``t`` [s] and every output of the system."""
+        return super().time_history(n_points)
 
 
 def _scaled(r: NDArray, ex: _Exact, omega: float) -> float:
@@ -642,20 +631,24 @@ def steady_state(
         _v.fail("y0", f"{2 * ex.n} entries (displacements then velocities)", f"shape {y.shape}")
     if settle_periods:
         y = period_map(system, y, w, periods=settle_periods, monodromy=False, max_events=max_events, _ex=ex)["y"]
-    status, res, it = 1, math.inf, 0
+    status, res, it = Status.MAX_ITER, math.inf, 0
+    counts = {"nfev": 0, "njev": 0}
+    settings = {"rtol": rtol, "max_iter": max_iter, "max_events": max_events, "settle_periods": settle_periods}
 
     def evaluate(y_):
         o = period_map(system, y_, w, max_events=max_events, _ex=ex)
-        bad = 3 if not o["finite"] else (2 if o["chattering"] else 0)
+        counts["nfev"] += 1
+        counts["njev"] += 1
+        bad = Status.NON_FINITE if not o["finite"] else (Status.CHATTERING if o["chattering"] else 0)
         return o, (_scaled(o["y"] - y_, ex, omega) if not bad else math.inf), bad
 
     out, res, bad = evaluate(y)
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (the count is reported after the loop)
         if bad:
             status = bad
             break
         if res <= rtol:
-            status = 0
+            status = Status.CONVERGED
             break
         try:
             dy = np.linalg.solve(out["monodromy"] - np.eye(2 * ex.n), y - out["y"])
@@ -672,7 +665,8 @@ def steady_state(
             y = out["y"]
             out, res, bad = evaluate(y)
     else:
-        status = 0 if res <= rtol else 1
+        status = Status.CONVERGED if res <= rtol else Status.MAX_ITER
+    status = Status(status)
     events = pd.DataFrame([e.__dict__ for e in out["events"]],
                           columns=["t", "element", "boundary", "direction", "velocity"]) if out else pd.DataFrame()
     mult = np.linalg.eigvals(out["monodromy"]) if status == 0 else None
@@ -682,14 +676,15 @@ def steady_state(
         grazing = grazing or bool(np.any(np.abs(events["velocity"].to_numpy()) < 1e-6 * v_ref))
     msg = RESULT_STATUS[status] + (f" ({it} shooting iterations, {len(events)} events per period)"
                                    if status == 0 else f" (scaled residual {res:.2g}, tolerance {rtol:g})")
-    return ExactResult(system, y, w, status == 0, status, msg, it, res, events,
-                       mult if status == 0 else None, grazing, time.perf_counter() - t_start,
+    return ExactResult(system, y, w, status == 0, status, msg, it, res, events, mult, None, grazing,
+                       counts["nfev"], counts["njev"], time.perf_counter() - t_start, settings,
                        out["segments"] if out else [], ex)
 
 
 @dataclass
 class ExactSweep(response.PointSweep):
-    """A frequency sweep of exact steady states (the same table as the NS and HBM sweeps).
+    """A frequency sweep of exact steady states (a :class:`driveline.response.PointSweep`; the
+    same table as the NS and HBM sweeps, plus ``events`` per period and ``grazing``).
 
     Attributes
     ----------
@@ -703,51 +698,41 @@ class ExactSweep(response.PointSweep):
         a steady state (see ``failures``).
     """
 
-    points: list[ExactResult]
-    direction: str
-    elapsed: float = 0.0
-    system: Any = field(default=None, repr=False)
+    def extra_columns(self, points: list) -> dict[str, Any]:
+        return {"events": [len(p.events) for p in points], "grazing": [p.grazing for p in points]}
 
-    def to_frame(self) -> pd.DataFrame:
-        """One row per converged point, with the columns of the NS and HBM sweep tables,
-        plus ``events`` (per period) and ``grazing``."""
-        pts = [p for p in self.points if p.success]
-        return response.frame(self.system, pts, extra={"events": [len(p.events) for p in pts],
-                                                       "grazing": [p.grazing for p in pts]})
+
+def _solve_point(system: MechanicalSystem, kwargs: dict[str, Any], omega_bar: float,
+                 previous: ExactResult | None) -> ExactResult:
+    """One point of a sweep, from the previous steady state when there is one."""
+    return steady_state(system, omega_bar, y0=None if previous is None else previous.start_state, **kwargs)
 
 
 def sweep(system: MechanicalSystem, omega_bar: NDArray | list[float], direction: str = "up",
-          progress: Callable[[float], None] | None = None, **kwargs: Any) -> ExactSweep:
-    """Exact steady states over a set of frequencies, each started from the previous one.
+          executor: Any = None, progress: Callable[[float], None] | None = None, **kwargs: Any) -> ExactSweep:
+    """Exact steady states over a set of frequencies (the driver :func:`driveline.response.point_sweep`).
 
     Parameters
     ----------
     system : MechanicalSystem
     omega_bar : array_like
         The frequencies (positive).
-    direction : {"up", "down"}
-        Sweep in increasing or decreasing order (following one branch).
+    direction : {"up", "down", "independent"}
+        ``"up"``/``"down"``: in increasing or decreasing order, each point
+        started from the previous steady state (following one branch; where
+        that fails, the point is solved once more from the linear guess).
+        ``"independent"``: each point from the linear guess, through
+        ``executor`` when given.
+    executor : concurrent.futures.Executor, optional
+        For ``"independent"``.
     progress : callable, optional
         Called with omega_bar after each point.
     **kwargs
         Passed to :func:`steady_state`.
     """
-    t0 = time.perf_counter()
-    w = np.asarray(omega_bar, dtype=float).ravel()
-    if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w <= 0):
-        _v.fail("omega_bar", "a non-empty array of positive frequencies", omega_bar)
-    direction = _v.choice("direction", direction, ("up", "down"))
+    w = response.frequencies(omega_bar)
     if "y0" in kwargs:
         _v.fail("y0", "left out of a sweep (it chooses its own start states)", "a start state")
-    order = np.sort(w) if direction == "up" else np.sort(w)[::-1]
-    pts, y0 = [], None
-    for x in order:
-        r = steady_state(system, float(x), y0=y0, **kwargs)
-        if not r.success and y0 is not None:
-            r = steady_state(system, float(x), **kwargs)  # a fresh start from the linear guess
-        if r.success:
-            y0 = r.y0
-        pts.append(r)
-        if progress is not None:
-            progress(float(x))
-    return ExactSweep(pts, direction, time.perf_counter() - t0, system)
+    pts, elapsed = response.point_sweep(functools.partial(_solve_point, system, kwargs), w, direction,
+                                        executor, progress, retry_fresh=True)
+    return ExactSweep(pts, direction, elapsed, {"omega_bar": w.tolist(), **kwargs}, system=system)

@@ -28,34 +28,24 @@ section), scaled per coordinate, below ``rtol``:
 
 from __future__ import annotations
 
+import functools
 import math
 import time
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 import numpy as np
-import pandas as pd
 import scipy.linalg as sla
 from numba import njit
 from numpy.typing import NDArray
 
 from . import _kernels, _stability, linear, response
 from . import _validate as _v
+from .response import Status
 from .system import MechanicalSystem
 
-__all__ = ["NSResult", "NSSweep", "steady_state", "sweep", "integrate", "default_steps",
+__all__ = ["NSResult", "NSSweep", "steady_state", "sweep", "integrate", "reference_period", "default_steps",
            "RESULT_STATUS", "SWEEP_STATUS"]
-
-#: NSResult.status: what each value means
-RESULT_STATUS = {
-    0: "periodic steady state reached",
-    1: "no steady state within max_periods",
-    2: "the state became non-finite",
-}
-
-#: NSSweep.status: what each value means
-SWEEP_STATUS = response.POINT_SWEEP_STATUS
-
 
 # --------------------------------------------------------------------------
 # the compiled stepping kernel
@@ -265,12 +255,87 @@ def integrate(system: MechanicalSystem, y0: NDArray, t_span: tuple[float, float]
     return t0 + h * np.arange(steps + 1), Y
 
 
+def reference_period(system: MechanicalSystem, y0: NDArray, omega_bar: float, rtol: float = 1e-13,
+                     max_step_per_period: int | None = 5000) -> dict[str, Any]:
+    """One excitation period by an adaptive integrator (scipy's DOP853), with every crossing of a
+    breakpoint of a piecewise-linear law located as an event: an independent reference.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        Any system of the protocol; its elements' laws are evaluated by their
+        compiled kernels, and the breakpoints of the piecewise-linear ones
+        (:meth:`~driveline.smoothing.ForceLaw.pieces`) are the events.
+    y0 : ndarray, shape (2 ndof,)
+        The state at t = 0.
+    omega_bar : float
+    rtol : float
+        Relative tolerance (the absolute one is ``rtol * 1e-5``).
+    max_step_per_period : int or None
+        The step is at most ``1 / max_step_per_period`` of the period (None: no limit).
+
+    Returns
+    -------
+    dict
+        ``y`` (the state after the period), ``events`` (sorted event times [s]),
+        ``T`` (the period [s]), ``seconds`` (wall time), ``success``.
+    """
+    from scipy.integrate import solve_ivp
+
+    prep = _Prepared(system)
+    n = prep.n
+    Minv = prep.Minv
+    MC, MK = Minv @ prep.C, Minv @ prep.K
+    w = _v.positive_float("omega_bar", omega_bar) * system.omega_ref
+    T = 2 * math.pi / w
+    f0 = Minv @ prep.f0
+    harm = [(int(k), Minv @ system.excitation.harmonics[k]) for k in sorted(system.excitation.harmonics)]
+    els = [(prep.Del[e], prep.kel[e], Minv @ prep.Del[e], int(prep.kinds[e]), prep.kp[e])
+           for e in range(prep.kinds.size)]
+
+    def f(t, y):
+        x, v = y[:n], y[n:]
+        a = f0
+        for k, Fk in harm:
+            a = a + (Fk * np.exp(1j * (k * w) * t)).real
+        a = a - MC @ v - MK @ x
+        for d, k, md, kind, kp in els:
+            g, _ = _kernels.backlash(kind, float(d @ x), kp[0], kp[1], kp[2], kp[3])
+            a = a - k * g * md
+        return np.concatenate([v, a])
+
+    events = []
+    for e, el in enumerate(system.elements):
+        try:
+            breaks = el.law.pieces()[0]
+        except ValueError:   # a smooth law: no events
+            continue
+        events += [lambda t, y, d=prep.Del[e], c=float(c): d @ y[:n] - c for c in breaks]
+    t0 = time.perf_counter()
+    sol = solve_ivp(f, (0, T), np.asarray(y0, dtype=float), method="DOP853", rtol=rtol, atol=rtol * 1e-5,
+                    events=events or None, max_step=T / max_step_per_period if max_step_per_period else np.inf)
+    ev = np.sort(np.concatenate(sol.t_events)) if events else np.zeros(0)
+    return {"y": sol.y[:, -1], "events": ev, "T": T, "seconds": time.perf_counter() - t0, "success": sol.success}
+
+
 # --------------------------------------------------------------------------
 # results
 # --------------------------------------------------------------------------
+#: NSResult.status: the statuses it can return (:class:`driveline.response.Status`) and their words
+RESULT_STATUS = {
+    Status.CONVERGED: "periodic steady state reached",
+    Status.MAX_PERIODS: "no steady state within max_periods",
+    Status.NON_FINITE: "the state became non-finite",
+}
+
+#: NSSweep.status: what each value means
+SWEEP_STATUS = response.POINT_SWEEP_STATUS
+
+
 @dataclass
-class NSResult:
-    """Periodic steady state by time integration (scipy-style result).
+class NSResult(response.PeriodicResult):
+    """Periodic steady state by time integration (scipy-style result; the fields of
+    :class:`driveline.response.PeriodicResult`).
 
     Attributes
     ----------
@@ -280,21 +345,29 @@ class NSResult:
         States (displacements then velocities) at those times.
     omega_bar : float
     success : bool
-    status : int
-        0 periodic steady state reached; 1 no steady state within max_periods;
-        2 the state became non-finite (see :data:`RESULT_STATUS`).
+    status : Status
+        0 periodic steady state reached; 6 no steady state within max_periods;
+        4 the state became non-finite (see :data:`RESULT_STATUS`).
     message : str
+    iterations : int
+        Newton iterations of the shooting (0 when plain periods reached the state).
     periods : int
-        Excitation periods integrated (shooting iterations count one period each).
-    poincare_residual : float
-        Scaled change of the state over the last period.
+        Excitation periods integrated (each shooting iteration integrates one).
+    nfev, njev : int
+        Periods integrated without and with the tangent (the discrete monodromy).
+    residual : float
+        Scaled change of the state over the last period (the Poincare residual).
     steps_per_period : int
     method : str
         ``"shooting"`` or ``"periods"``: how the steady state was reached.
-    floquet_multipliers : ndarray or None
+    multipliers : ndarray or None
         Eigenvalues of the discrete monodromy matrix (shooting only).
+    stable : bool or None
+        The criterion of :mod:`driveline._stability` on the multipliers.
     elapsed : float
         Wall time [s].
+    settings : dict
+        The settings of :func:`steady_state`.
     """
 
     system: Any = field(repr=False)
@@ -302,40 +375,33 @@ class NSResult:
     y: NDArray[np.float64] = field(repr=False)
     omega_bar: float
     success: bool
-    status: int
+    status: Status
     message: str
+    iterations: int
     periods: int
-    poincare_residual: float
+    residual: float
     steps_per_period: int
     nu: int = 1
     method: str = "periods"
-    floquet_multipliers: NDArray[np.complex128] | None = None
+    multipliers: NDArray[np.complex128] | None = None
+    stable: bool | None = None
+    nfev: int = 0
+    njev: int = 0
     elapsed: float = 0.0
+    settings: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    def __post_init__(self) -> None:
+        self._set_multipliers(self.multipliers)
 
     @property
-    def omega(self) -> float:
-        return self.omega_bar * self.system.omega_ref
+    def poincare_residual(self) -> float:
+        """The Poincare residual (:attr:`residual`)."""
+        return self.residual
 
     @property
-    def period(self) -> float:
-        return 2 * math.pi * self.nu / self.omega
-
-    @property
-    def stable(self) -> bool | None:
-        """The criterion of :mod:`driveline._stability` on the multipliers (None without them)."""
-        if self.floquet_multipliers is None:
-            return None
-        return _stability.stable_multipliers(self.floquet_multipliers)
-
-    @property
-    def iterations(self) -> int:
-        """Periods integrated (the ``iterations`` column of a sweep table)."""
-        return self.periods
-
-    @property
-    def residual(self) -> float:
-        """The Poincare residual (the ``residual`` column of a sweep table)."""
-        return self.poincare_residual
+    def start_state(self) -> NDArray[np.float64]:
+        """The periodic state at t = 0 (where a neighbouring point's integration starts)."""
+        return self.y[:, 0].copy()
 
     # -- the response-module protocol ----------------------------------------------
     def samples(self) -> tuple[NDArray, NDArray, NDArray]:
@@ -369,22 +435,6 @@ class NSResult:
             out.append(sign * best)
         return out[0], out[1]
 
-    def refined_extremes(self, dof: int) -> tuple[float, float]:
-        """Min and max of one coordinate (see :meth:`extremes`)."""
-        return self.extremes(np.eye(self.system.ndof)[dof])
-
-    def time_history(self) -> pd.DataFrame:
-        """The returned periods: ``t`` [s] and every output (driveline: delta1, delta2, delta3, F_gu)."""
-        return response.time_history(self)
-
-    def stats(self) -> dict[str, Any]:
-        """The sweep-table statistics (see :func:`driveline.response.stats`), extremes refined."""
-        return response.stats(self)
-
-    def row(self) -> dict[str, Any]:
-        """One row of a sweep table (``iterations``: periods integrated)."""
-        return response.row(self)
-
     def harmonics(self, column: str, n_harmonics: int) -> tuple[NDArray, NDArray]:
         """Amplitude and phase of the harmonics of one period of ``column`` (e.g. ``"delta2"``)."""
         th = self.time_history()
@@ -393,7 +443,6 @@ class NSResult:
 
 
 def _scaled_norm(r: NDArray, prep: _Prepared, omega: float) -> float:
-    n = prep.n
     scale = np.concatenate([prep.x_scale, prep.x_scale * omega])
     return float(np.max(np.abs(r) / scale))
 
@@ -463,14 +512,23 @@ def steady_state(
     y = linear.initial_state(system, w) if y0 is None else np.asarray(y0, dtype=float).copy()
     if y.shape != (2 * prep.n,):
         _v.fail("y0", f"{2 * prep.n} entries (displacements then velocities)", f"shape {y.shape}")
-    periods = 0
+    periods = shooting = nfev = njev = 0
     mult = None
     used = "periods"
     y_start = y.copy()
+    settings = {"steps_per_period": steps_per_period, "rtol": rtol, "max_periods": max_periods,
+                "method": method, "max_shooting": max_shooting, "nu": nu}
+
+    def result(Y_, ok_, status_, msg_, res_, mult_=None) -> NSResult:
+        return NSResult(system, h * np.arange(Y_.shape[1]), Y_, w, ok_, status_, msg_, shooting, periods, res_,
+                        steps_per_period, nu, used, mult_, None, nfev, njev, time.perf_counter() - t_start,
+                        settings)
+
     if method == "shooting":
         for _ in range(max_shooting):
             yT, _, Phi = prep.run(y, 0.0, h, N, omega, tangent=True)
             periods += nu
+            njev += 1
             if not np.all(np.isfinite(yT)):
                 break
             r = yT - y
@@ -482,6 +540,7 @@ def steady_state(
             except np.linalg.LinAlgError:
                 break
             y = y + dy
+            shooting += 1
         if mult is not None and _stability.stable_multipliers(mult):
             used = "shooting"
         else:
@@ -496,27 +555,23 @@ def steady_state(
     while periods < max_periods or Y is None:
         yT, Y, _ = prep.run(y, 0.0, h, N, omega, record=True)
         periods += nu
+        nfev += 1
         if not np.all(np.isfinite(yT)):
-            return NSResult(system, np.empty(0), np.empty((2 * prep.n, 0)), w, False, 2,
-                            f"{RESULT_STATUS[2]} after {periods} periods", periods,
-                            math.nan, steps_per_period, nu, used, None, time.perf_counter() - t_start)
+            return result(np.empty((2 * prep.n, 0)), False, Status.NON_FINITE,
+                          f"{RESULT_STATUS[Status.NON_FINITE]} after {periods} periods", math.nan)
         res = _scaled_norm(yT - y, prep, omega)
         y = yT
         below = below + 1 if res <= rtol else 0
         if below >= 2 or (used == "shooting" and below >= 1):
             break
-    ok = res <= rtol
-    if ok:
-        status, msg = 0, f"{RESULT_STATUS[0]} ({used}, {periods} periods)"
-    else:
-        status, msg = 1, (f"{RESULT_STATUS[1]} = {max_periods}: the state still changes "
-                          f"by {res:.2g} (scaled) over a period, tolerance {rtol:g}")
-        if used == "shooting":
-            used = "shooting, then periods"
-    res_final = res
-    t = h * np.arange(N)
-    return NSResult(system, t, Y[:, :N], w, ok, status, msg, periods, res_final, steps_per_period, nu,
-                    used, mult, time.perf_counter() - t_start)
+    if res <= rtol:
+        return result(Y[:, :N], True, Status.CONVERGED,
+                      f"{RESULT_STATUS[Status.CONVERGED]} ({used}, {periods} periods)", res, mult)
+    if used == "shooting":
+        used = "shooting, then periods"
+    return result(Y[:, :N], False, Status.MAX_PERIODS,
+                  f"{RESULT_STATUS[Status.MAX_PERIODS]} = {max_periods}: the state still changes by {res:.2g} "
+                  f"(scaled) over a period, tolerance {rtol:g}", res, mult)
 
 
 # --------------------------------------------------------------------------
@@ -524,7 +579,7 @@ def steady_state(
 # --------------------------------------------------------------------------
 @dataclass
 class NSSweep(response.PointSweep):
-    """A frequency sweep by time integration.
+    """A frequency sweep by time integration (a :class:`driveline.response.PointSweep`).
 
     Attributes
     ----------
@@ -541,30 +596,18 @@ class NSSweep(response.PointSweep):
         0 every point reached its steady state; 1 some points did not reach a
         steady state (see ``failures``). See :data:`SWEEP_STATUS`.
     message : str
-    failures : list of dict
-        The points that did not converge: ``omega_bar``, ``status`` (an
-        :class:`NSResult` status), ``message``.
+    failures : list of Failure
+        The points that did not converge.
+
+    ``to_frame()``: one row per converged point (``stable`` from the shooting
+    multipliers when available; ``iterations``: shooting iterations).
     """
 
-    points: list[NSResult]
-    direction: str
-    elapsed: float = 0.0
-    settings: dict[str, Any] = field(default_factory=dict)
-    system: Any = field(default=None, repr=False)
 
-    def to_frame(self) -> pd.DataFrame:
-        """One row per converged point, in the order swept; the columns of
-        :func:`driveline.response.columns`, as the HBM sweep table (``stable``:
-        from the shooting multipliers when available; ``iterations``: periods
-        integrated). Failed points are not rows (see :attr:`failures`), so the
-        table never holds NaN in place of a result."""
-        system = self.system if self.system is not None else self.points[0].system
-        return response.frame(system, [p for p in self.points if p.success])
-
-
-def _point(args: tuple) -> NSResult:
-    system, w, kwargs = args
-    return steady_state(system, w, **kwargs)
+def _solve_point(system: MechanicalSystem, kwargs: dict[str, Any], omega_bar: float,
+                 previous: NSResult | None) -> NSResult:
+    """One point of a sweep, from the previous steady state when there is one."""
+    return steady_state(system, omega_bar, y0=None if previous is None else previous.start_state, **kwargs)
 
 
 def sweep(
@@ -575,7 +618,7 @@ def sweep(
     progress: Callable[[float], None] | None = None,
     **kwargs: Any,
 ) -> NSSweep:
-    """Steady states over a set of frequencies.
+    """Steady states over a set of frequencies (the driver :func:`driveline.response.point_sweep`).
 
     Parameters
     ----------
@@ -594,30 +637,14 @@ def sweep(
         Called with omega_bar after each point.
     **kwargs
         Passed to :func:`steady_state` (rtol, steps_per_period, method, ...).
+
+    Returns
+    -------
+    NSSweep
     """
-    t0 = time.perf_counter()
-    w = np.asarray(omega_bar, dtype=float).ravel()
-    if w.size == 0 or not np.all(np.isfinite(w)) or np.any(w <= 0):
-        _v.fail("omega_bar", "a non-empty array of positive frequencies", omega_bar)
-    direction = _v.choice("direction", direction, ("up", "down", "independent"))
+    w = response.frequencies(omega_bar)
     if "y0" in kwargs:
         _v.fail("y0", "left out of a sweep (it chooses its own start states)", "a start state")
-    pts: list[NSResult] = []
-    if direction == "independent":
-        mapper = executor.map if executor is not None else map
-        for r in mapper(_point, [(system, float(x), kwargs) for x in w]):
-            pts.append(r)
-            if progress is not None:
-                progress(r.omega_bar)
-    else:
-        order = np.sort(w) if direction == "up" else np.sort(w)[::-1]
-        y0 = None
-        for x in order:
-            r = steady_state(system, float(x), y0=y0, **kwargs)
-            if r.success:
-                y0 = np.concatenate([r.y[:, 0]])  # the state at t = 0 of the steady period
-            pts.append(r)
-            if progress is not None:
-                progress(float(x))
-    return NSSweep(pts, direction, time.perf_counter() - t0, {"omega_bar": w.tolist(), **kwargs},
-                   system=system)
+    pts, elapsed = response.point_sweep(functools.partial(_solve_point, system, kwargs), w, direction,
+                                        executor, progress)
+    return NSSweep(pts, direction, elapsed, {"omega_bar": w.tolist(), **kwargs}, system=system)

@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 
 from . import _validate as _v
-from ._paths import paper_data_path
+from .paths import paper_data_path
 from .smoothing import ModelIII
 
 __all__ = ["DrivelineParams", "UNIT_TO_SI", "load_paper_table"]

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from ._paths import DATA_DIR
 from .claims import load_claims
+from .paths import DATA_DIR
 from .studies.registry import REGISTRY, chapter
 from .tables import table as _table
 
@@ -183,7 +183,7 @@ def readme_figure(path: str | Path = README_FIGURE, results: str | Path | None =
     sweep = pd.read_csv(folder / "fig08_sweep.csv")
     study = Study("fig08", {"sweep": sweep}, pd.DataFrame(), {"b_m": DrivelineParams.paper().b})
     with matplotlib.rc_context({"svg.hashsalt": "driveline"}):
-        fig = plotting.fig08(study)
+        fig = plotting.fig08_hbm_vs_ns(study)
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(path, dpi=plotting.DPI * 2, metadata={"Software": None})

@@ -23,7 +23,7 @@ each element, with units and the statistics a sweep table shows), from which
 Systems here: :class:`ClearanceOscillator`, :class:`DuffingOscillator` and
 :class:`LinearSystem`; all derive from :class:`System`, which implements the
 element sums once. Systems assembled from components (inertias, shafts,
-meshes, contacts), the paper's :class:`~driveline.assembly.Driveline` among
+meshes, contacts), the paper's :class:`~driveline.paper.Driveline` among
 them, are in :mod:`driveline.assembly`.
 """
 

@@ -169,7 +169,7 @@ def _style(df: pd.DataFrame, digits, rename, formats, colours, raw_html, caption
         elif c in raw_html:
             fmt[c] = lambda v: DASH if number(v) == DASH else str(v)
         else:
-            fmt[c] = (lambda d: lambda v: html.escape(number(v, d)))(d)
+            fmt[c] = (lambda d_: lambda v: html.escape(number(v, d_)))(d)
     heads = {c: rename.get(c, header(c)) for c in df.columns}
     st = df.style.format(fmt).hide(axis="index").relabel_index([heads[c] for c in df.columns], axis="columns")
     # numbers right-aligned on one line; words from the left, wrapping

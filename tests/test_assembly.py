@@ -97,7 +97,7 @@ def test_the_paper_file_is_the_paper_driveline():
     """data/paper/driveline.toml builds exactly the system dl.Driveline builds from the parameters."""
     p = dl.DrivelineParams.paper()
     s, d = load_system(PAPER_FILE), dl.Driveline(p)
-    assert load_assembly(PAPER_FILE) == dl.assembly.paper_assembly(p, p.smoothing_model(dl.ModelIII))
+    assert load_assembly(PAPER_FILE) == dl.paper_assembly(p, p.smoothing_model(dl.ModelIII))
     for k in ("M", "C", "K", "x_ref", "x_scale"):
         np.testing.assert_array_equal(getattr(s, k), getattr(d, k))
     np.testing.assert_array_equal(s.excitation.mean, d.excitation.mean)
@@ -143,7 +143,7 @@ def test_a_contact_stops_a_disc_and_the_exact_solver_agrees_with_the_ns():
     r_ex = exact.steady_state(s, 0.5)
     r_ns = ns.steady_state(s, 0.5, points_per_mode=200)
     assert r_ex.success and r_ns.success, (r_ex.message, r_ns.message)
-    assert len(r_ex.events) >= 2 and np.all(np.abs(r_ex.floquet_multipliers) < 1)   # it hits the stop, stably
+    assert len(r_ex.events) >= 2 and np.all(np.abs(r_ex.multipliers) < 1)   # it hits the stop, stably
     lo_e, hi_e = r_ex.extremes(np.ones(1))
     lo_n, hi_n = r_ns.extremes(np.ones(1))
     # the stop shortens the swing towards it: +0.059 m against -0.107 m away from it

@@ -115,7 +115,7 @@ def test_a_run_with_other_parameters_writes_beside_the_reference(tmp_path, monke
     import nbformat
     import pandas as pd
 
-    from driveline._paths import DATA_DIR
+    from driveline.paths import DATA_DIR
 
     monkeypatch.setattr(cli, "RUNS", tmp_path / "runs")
     before = _tree_digest(DATA_DIR / "results")

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import driveline as dl
-from driveline import hbm
 from driveline.studies import effect
 
 
@@ -15,27 +14,11 @@ def no_cache(monkeypatch):
     monkeypatch.setenv("DRIVELINE_CACHE", "0")
 
 
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
-
-
 def test_observed_order_recovers_a_power_law_and_skips_what_cannot_be_logged():
     x = np.array([1e-9, 1e-8, 1e-7, 1e-6])
     assert effect.observed_order(x, 3.0 * x ** 1.5) == pytest.approx(1.5, abs=1e-12)
     assert effect.observed_order(x, np.array([0.0, np.nan, 2e-7, 2e-6])) == pytest.approx(1.0, abs=1e-12)
     assert np.isnan(effect.observed_order(x, np.array([0.0, np.nan, 1.0, -1.0])))
-
-
-def test_fourier_projection_is_the_hbm_convention(linear2):
-    """The coefficients of a linear HBM solution, sampled and projected back, are themselves."""
-    sol = hbm.solve(linear2, 0.8, 4, stability=False)
-    assert sol.success
-    _, X, _ = sol.samples(64)
-    np.testing.assert_allclose(effect._fourier(X, 4), sol.coefficients, rtol=0, atol=1e-12)
-    np.testing.assert_allclose(effect.hbm_eval(sol.coefficients, 64), X, rtol=0, atol=1e-12)
-    # a truncation keeps the first harmonics exactly
-    np.testing.assert_allclose(effect._fourier(X, 2), sol.coefficients[:, :5], atol=1e-12)
 
 
 def test_branch_gap_profile_is_the_gap_at_each_frequency():

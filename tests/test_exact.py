@@ -5,63 +5,56 @@ import numpy as np
 import pytest
 
 import driveline as dl
-from driveline.studies.effect import _ivp_period
-from driveline import exact
-
-
-@pytest.fixture(scope="module")
-def drv():
-    p = dl.DrivelineParams.paper()
-    return dl.Driveline(p, dl.ExactBacklash)
+from driveline import exact, ns
 
 
 def reference(system, y0, omega_bar):
     """One period by DOP853 (rtol 1e-13) with the contact events located by solve_ivp (the
-    effect study's cross-check: Eq. (4) written out there, independently of the exact solver)."""
-    ref = _ivp_period(system, y0, omega_bar)
+    exact reference chapter's cross-check, independent of the event-driven closed form)."""
+    ref = ns.reference_period(system, y0, omega_bar)
     assert ref["success"]
     return ref["y"], ref["events"], ref["T"]
 
 
 @pytest.mark.parametrize("w", [0.825, 1.0])
-def test_events_and_periodic_state_against_an_event_located_reference(drv, w):
-    r = exact.steady_state(drv, w)
+def test_events_and_periodic_state_against_an_event_located_reference(drv_exact, w):
+    r = exact.steady_state(drv_exact, w)
     assert r.success, r.message
-    yT, t_ref, T = reference(drv, r.y0, w)
+    yT, t_ref, T = reference(drv_exact, r.y0, w)
     assert len(r.events) == len(t_ref) > 0
     # event times to 1e-9 of the period, the periodic state to 1e-9 relative
     np.testing.assert_allclose(np.sort(r.events["t"]), t_ref, rtol=0, atol=1e-9 * T)
-    scale = np.concatenate([drv.x_scale, drv.x_scale * w * drv.omega_ref])
+    scale = np.concatenate([drv_exact.x_scale, drv_exact.x_scale * w * drv_exact.omega_ref])
     assert np.max(np.abs(yT - r.y0) / scale) < 1e-9
     assert r.stable and not r.grazing
 
 
-def test_monodromy_is_the_derivative_of_the_period_map(drv):
-    r = exact.steady_state(drv, 1.0)
-    out = exact.period_map(drv, r.y0, 1.0)
+def test_monodromy_is_the_derivative_of_the_period_map(drv_exact):
+    r = exact.steady_state(drv_exact, 1.0)
+    out = exact.period_map(drv_exact, r.y0, 1.0)
     Phi = out["monodromy"]
-    scale = np.concatenate([drv.x_scale, drv.x_scale * drv.omega_ref])
+    scale = np.concatenate([drv_exact.x_scale, drv_exact.x_scale * drv_exact.omega_ref])
     fd = np.empty_like(Phi)
     for j in range(Phi.shape[1]):
         h = 1e-6 * scale[j]
         e = np.zeros(Phi.shape[1])
         e[j] = h
-        fd[:, j] = (exact.period_map(drv, r.y0 + e, 1.0, monodromy=False)["y"]
-                    - exact.period_map(drv, r.y0 - e, 1.0, monodromy=False)["y"]) / (2 * h)
+        fd[:, j] = (exact.period_map(drv_exact, r.y0 + e, 1.0, monodromy=False)["y"]
+                    - exact.period_map(drv_exact, r.y0 - e, 1.0, monodromy=False)["y"]) / (2 * h)
     rel = np.abs(fd - Phi) * scale[None, :] / scale[:, None]
     assert rel.max() < 1e-5 * (np.abs(Phi) * scale[None, :] / scale[:, None]).max()
-    np.testing.assert_allclose(np.sort(np.abs(r.floquet_multipliers)), np.sort(np.abs(np.linalg.eigvals(Phi))))
+    np.testing.assert_allclose(np.sort(np.abs(r.multipliers)), np.sort(np.abs(np.linalg.eigvals(Phi))))
 
 
-def test_linear_limit_and_the_sweep_table(drv):
+def test_linear_limit_and_the_sweep_table(drv_exact):
     """No contact change (omega_bar = 0.6): the orbit is the engaged linear response, exactly."""
-    r = exact.steady_state(drv, 0.6)
+    r = exact.steady_state(drv_exact, 0.6)
     assert r.success and len(r.events) == 0
-    lin = dl.linear.initial_state(drv, 0.6)
+    lin = dl.linear.initial_state(drv_exact, 0.6)
     np.testing.assert_allclose(r.y0, lin, rtol=1e-10, atol=1e-14)
-    sw = exact.sweep(drv, [0.6, 1.0, 1.3])
+    sw = exact.sweep(drv_exact, [0.6, 1.0, 1.3])
     df = sw.to_frame()
-    assert list(df.columns[:15]) == dl.response.columns(drv) and list(df["regime"]) == [
+    assert list(df.columns[:15]) == dl.response.columns(drv_exact) and list(df["regime"]) == [
         "no-impact", "double-sided", "no-impact"]
     assert df.attrs["units"]["force_max"] == "N"
     # the exact extremes enclose the sampled ones
@@ -97,30 +90,31 @@ def test_grazing_is_reported():
     assert r2.success and not r2.grazing and len(r2.events) == 4
 
 
-def test_statuses_and_chattering(drv):
-    r1 = exact.steady_state(drv, 1.0, max_iter=1)
-    assert r1.status == 1 and not r1.success and r1.message.startswith(exact.RESULT_STATUS[1])
-    r2 = exact.steady_state(drv, 1.0, max_events=5)
-    assert r2.status == 2 and r2.message.startswith(exact.RESULT_STATUS[2])
+def test_statuses_and_chattering(drv_exact):
+    S = dl.response.Status
+    r1 = exact.steady_state(drv_exact, 1.0, max_iter=1)
+    assert r1.status == S.MAX_ITER and not r1.success and r1.message.startswith(exact.RESULT_STATUS[S.MAX_ITER])
+    r2 = exact.steady_state(drv_exact, 1.0, max_events=5)
+    assert r2.status == S.CHATTERING and r2.message.startswith(exact.RESULT_STATUS[S.CHATTERING])
     bad = Grazer(F=1.0)
     bad.C = -300.0 * np.eye(1)   # negative damping: the orbit explodes within a period
     r3 = exact.steady_state(bad, 1.0, y0=np.array([0.5, 0.0]))
-    assert r3.status == 3 and r3.message.startswith(exact.RESULT_STATUS[3])
-    assert exact.sweep(drv, [1.0]).status == 0
-    failed = exact.sweep(drv, [1.0], max_iter=1)
-    assert failed.status == 1 and failed.failures[0]["status"] == 1 and failed.to_frame().empty
+    assert r3.status == S.NON_FINITE and r3.message.startswith(exact.RESULT_STATUS[S.NON_FINITE])
+    assert exact.sweep(drv_exact, [1.0]).status == 0
+    failed = exact.sweep(drv_exact, [1.0], max_iter=1)
+    assert failed.status == 1 and failed.failures[0].status == S.MAX_ITER and failed.to_frame().empty
     with pytest.raises(ValueError, match="piecewise linear"):
         exact.steady_state(dl.Driveline(dl.DrivelineParams.paper()), 1.0)
 
 
-def test_saltation_is_the_identity_for_a_continuous_force(drv):
+def test_saltation_is_the_identity_for_a_continuous_force(drv_exact):
     """The vector field is continuous across a contact boundary: the monodromy is the plain
     product of the segments' transition matrices."""
-    r = exact.steady_state(drv, 0.825)
-    out = exact.period_map(drv, r.y0, 0.825)
+    r = exact.steady_state(drv_exact, 0.825)
+    out = exact.period_map(drv_exact, r.y0, 0.825)
     ex = r._ex
     Phi = np.eye(6)
-    for (a, b, pieces, c) in out["segments"]:
+    for (a, b, pieces, _) in out["segments"]:
         m = ex.mode(pieces)
         Phi = m.transition(b - a) @ Phi
     np.testing.assert_allclose(Phi, out["monodromy"], rtol=1e-12, atol=1e-12 * np.abs(Phi).max())

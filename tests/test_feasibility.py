@@ -1,6 +1,5 @@
 """The feasibility study's machinery: procedures, the bisection, folds, grazing, the verdict rules."""
 
-import math
 
 import numpy as np
 import pandas as pd
@@ -12,11 +11,6 @@ from driveline import hbm
 from driveline.claims import verdict
 from driveline.studies import feasibility_study as fs
 from driveline.studies import mechanism as me
-
-
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
 
 
 @pytest.fixture(scope="module")
@@ -48,7 +42,7 @@ def analytic_folds(duff):
 
 def test_folds_are_located_to_the_analytic_turning_points(duffing_branch):
     duff, sw = duffing_branch
-    f = me.locate_folds(sw).sort_values("omega_bar")
+    f = dl.hbm.locate_folds(sw).sort_values("omega_bar")
     exact = analytic_folds(duff)
     assert len(f) == len(exact) == 2
     np.testing.assert_allclose(f["omega_bar"], exact, rtol=0, atol=1e-9)
@@ -90,24 +84,32 @@ def test_reversal_is_told_from_a_path_that_goes_on(duffing_branch):
 
 
 # -- procedures -----------------------------------------------------------------------------
-def test_procedures_are_a_documented_grid():
-    fams = {q.family for q in fs.PROCEDURES}
-    assert fams == {"base", "samples", "step", "newton", "restart", "arclength"}
-    samples = sorted(q.n_time for q in fs.PROCEDURES if q.family == "samples")
-    steps = sorted({q.step for q in fs.PROCEDURES if q.method == "natural"})
-    assert len(samples) >= 4 and samples[0] == 256 and samples[-1] == 4096
-    assert len(steps) >= 4 and steps[0] == 0.0025 and steps[-1] == 0.025
+def test_each_procedure_varies_the_one_setting_its_family_names():
+    """The grid is documented as one setting varied at a time from BASE: check that property."""
+    family_fields = {"samples": {"n_time"}, "step": {"step"}, "newton": {"max_iter", "tol"},
+                     "restart": {"restart"}, "arclength": {"method", "n_time", "max_iter"}}
+    fields = ("method", "step", "n_time", "max_iter", "tol", "restart", "h_min")
+    assert fs.PROCEDURES[0] is fs.BASE
+    for q in fs.PROCEDURES[1:]:
+        changed = {f for f in fields if getattr(q, f) != getattr(fs.BASE, f)}
+        assert changed and changed <= family_fields[q.family], (q.label, changed)
+        if q.family != "arclength":
+            assert len(changed) == 1, (q.label, changed)
     assert len({q.label for q in fs.PROCEDURES}) == len(fs.PROCEDURES)
-    assert fs.BASE.samples(6) == 512 and fs.BASE.samples(12) == 1024
+    # the default samples are the harmonic balance's own default
+    assert all(fs.BASE.samples(N) == dl.hbm.default_n_time(N) for N in (6, 8, 10, 12))
 
 
 def test_a_restart_recovers_a_failed_point(p):
-    """Model III at N = 8: natural stepping stops at omega_bar = 0.855; with a fresh solve it goes on."""
+    """Model III at N = 8: where natural stepping stops, a fresh solve lets the same procedure go on."""
     sys8 = dl.Driveline(p)
     plain = fs.BASE.verdict(sys8, 8)
-    assert not plain["accomplished"] and plain["omega_bar_reached"] == pytest.approx(0.855)
+    assert not plain["accomplished"]
+    assert plain["omega_bar_reached"] == plain["sweep"].failures[0].omega_bar
     again = next(q for q in fs.PROCEDURES if q.restart).verdict(sys8, 8)
-    assert again["accomplished"] and again["failures"] > 0 and again["points"] == 201
+    grid = round((fs.RANGE[1] - fs.RANGE[0]) / fs.BASE.step) + 1
+    assert again["accomplished"] and again["points"] == grid
+    assert any(f.recovered and f.omega_bar == plain["omega_bar_reached"] for f in again["sweep"].failures)
 
 
 def test_table4_parameters_keep_n_where_the_paper_s_eps2_allows(p):

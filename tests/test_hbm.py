@@ -8,11 +8,6 @@ import driveline as dl
 from driveline import hbm
 
 
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
-
-
 def smooth_driveline(p):
     """The driveline with a mesh smooth on the scale of the AFT samples (for FD checks)."""
     return dl.Driveline(p.replace(eps2=2e-6, n=6))
@@ -49,8 +44,8 @@ def test_adaptive_stability_gives_the_verdicts_of_every_point(p):
         st = [q.stable for q in adapt.points]
         for i in range(1, len(st)):
             if st[i] != st[i - 1]:
-                assert adapt.points[i].floquet_exponents is not None
-                assert adapt.points[i - 1].floquet_exponents is not None
+                assert adapt.points[i].exponents is not None
+                assert adapt.points[i - 1].exponents is not None
     # the Duffing's middle branch is unstable: there is something to locate
     assert not all(q.stable for q in hbm.sweep(*cases[0][:1], **cases[0][1]).points)
     # kinked laws (switches far narrower than the samples) are evaluated at every point
@@ -148,7 +143,7 @@ def test_hill_exponents_against_floquet_multipliers():
 
         mono = solve_ivp(var, (0, T), np.eye(2).ravel(), rtol=1e-12, atol=1e-12).y[:, -1].reshape(2, 2)
         mu = np.sort_complex(np.linalg.eigvals(mono))
-        s = q.floquet_exponents
+        s = q.exponents
         mu_hill = np.exp(s * T)
         # Hill's exponents are defined up to i k Omega; compare the multipliers
         for m_ in mu:
@@ -267,3 +262,24 @@ def test_default_sweeps_complete_model_III_at_every_N_of_the_paper(p):
         tried = sw.settings["n_time_tried"]
         assert tried[0]["n_time"] == hbm.default_n_time(N) and tried[-1]["status"] == 0
     assert [t["n_time"] for t in tried] == [1024, 2048, 4096]  # N = 12
+
+
+def test_coefficients_of_samples_round_trip_against_explicit_sums():
+    """The DFT of samples of a known trigonometric polynomial gives back its coefficients, truncated
+    or not, with the fewest samples that determine them (2N + 1); and the discretisation's synthesis
+    is its inverse."""
+    rng = np.random.default_rng(3)
+    N, m = 5, 11
+    Z = rng.normal(size=(2, 2 * N + 1))
+    tau = 2 * np.pi * np.arange(m) / m
+    k = np.arange(1, N + 1)
+    X = Z[:, :1] + Z[:, 1::2] @ np.cos(np.outer(k, tau)) + Z[:, 2::2] @ np.sin(np.outer(k, tau))
+    np.testing.assert_allclose(hbm.coefficients_of_samples(X, N), Z, atol=1e-13)
+    np.testing.assert_allclose(hbm.coefficients_of_samples(X, 2), Z[:, :5], atol=1e-13)
+    with pytest.raises(ValueError, match="at least 2N"):
+        hbm.coefficients_of_samples(X[:, :10], 5)
+    lin = dl.LinearSystem(np.eye(2), 0.1 * np.eye(2), np.eye(2),
+                          dl.Excitation(mean=np.zeros(2), harmonics={1: np.ones(2, dtype=complex)}))
+    hb = hbm.HarmonicBalance(lin, 4, n_time=64)
+    Z4 = rng.normal(size=(2, 9))
+    np.testing.assert_allclose(hbm.coefficients_of_samples(hb.time_samples(Z4.ravel()), 4), Z4, atol=1e-13)

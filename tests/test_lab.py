@@ -8,9 +8,12 @@ import subprocess
 import time
 import urllib.request
 
+import pytest
 import yaml
 
 from driveline import REPO_ROOT
+
+pytestmark = pytest.mark.processes
 
 
 def _free_port() -> int:

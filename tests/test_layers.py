@@ -1,29 +1,28 @@
-"""The library's layers: imports go from a layer to the layers below it, never up or sideways.
-
-The order is the one of ``book/design.md``; the harmonic balance and the time
-integration are siblings and must not import each other.
-"""
+"""The library's layers: imports go from a layer to the layers at or below it, never up, never
+between the solvers. The order is the table in ``book/design.md`` (its one statement)."""
 
 import ast
+import re
 from pathlib import Path
 
 import driveline
+from driveline import REPO_ROOT
 
 PKG = Path(driveline.__file__).parent
+SOLVERS = ("hbm", "ns", "exact")
 
-#: module -> layer (low to high); a module imports only from layers <= its own
-LAYERS = {
-    "_paths": 0, "_validate": 0,
-    "_kernels": 1, "params": 1, "smoothing": 1, "system": 1, "assembly": 1, "systemfile": 1,
-    "response": 2,
-    "_newton": 3, "_stability": 3, "linear": 3, "continuation": 3, "parallel": 3,
-    "hbm": 4, "ns": 4, "exact": 4,
-    "claims": 5, "cache": 5, "regression": 5, "rattle": 5,
-    "studies": 6,
-    "plotting": 7, "report": 7, "tables": 7,
-    "cli": 8, "__main__": 8, "__init__": 8, "spectra": 8,
-}
-SIBLINGS = {frozenset({"hbm", "ns"}), frozenset({"hbm", "exact"}), frozenset({"ns", "exact"})}
+
+def layers() -> dict[str, int]:
+    """module -> layer, read from the table of book/design.md."""
+    text = (REPO_ROOT / "book" / "design.md").read_text()
+    section = text.split("## The layers", 1)[1].split("\n## ", 1)[0]
+    out = {}
+    for line in section.splitlines():
+        m = re.match(r"\|\s*(\d+)\s*\|([^|]*)\|", line)
+        if m:
+            for mod in re.findall(r"`([^`]+)`", m.group(2)):
+                out[mod] = int(m.group(1))
+    return out
 
 
 def internal_imports(path: Path) -> set[str]:
@@ -58,23 +57,49 @@ def module_of(path: Path) -> str:
     return rel[0] if len(rel) > 1 else path.stem
 
 
+def test_the_table_is_read():
+    table = layers()
+    assert table["paths"] == 0 and table["cli"] > table["studies"] > table["hbm"] > table["response"]
+    assert {table[s] for s in SOLVERS} == {table["hbm"]}
+
+
 def test_every_module_has_a_layer():
     mods = {module_of(f) for f in PKG.rglob("*.py")}
-    assert mods <= set(LAYERS), sorted(mods - set(LAYERS))
+    assert mods <= set(layers()), sorted(mods - set(layers()))
+    assert set(layers()) <= mods, f"the table names modules that do not exist: {sorted(set(layers()) - mods)}"
 
 
 def test_imports_go_down_the_layers():
+    table = layers()
     bad = []
     for f in PKG.rglob("*.py"):
         me = module_of(f)
         for dep in internal_imports(f):
-            if dep == me or dep not in LAYERS:
+            if dep == me or dep not in table:
                 continue
-            if LAYERS[dep] > LAYERS[me] or frozenset({me, dep}) in SIBLINGS:
+            if table[dep] > table[me] or (me in SOLVERS and dep in SOLVERS):
                 bad.append(f"{f.relative_to(PKG)} imports {dep}")
     assert not bad, bad
 
 
-def test_the_time_integrator_does_not_sit_on_the_harmonic_balance():
-    assert "hbm" not in internal_imports(PKG / "ns.py")
-    assert "ns" not in internal_imports(PKG / "hbm.py")
+def test_the_solvers_do_not_import_each_other():
+    for s in SOLVERS:
+        files = (PKG / s).rglob("*.py") if (PKG / s).is_dir() else [PKG / f"{s}.py"]
+        for f in files:
+            assert not internal_imports(f) & (set(SOLVERS) - {s}), f
+
+
+def test_studies_import_no_private_name_of_another_module():
+    """A study calls public functions only (the numerics live in the solvers)."""
+    bad = []
+    for f in (PKG / "studies").glob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level >= 2 or (
+                    isinstance(node, ast.ImportFrom) and (node.module or "").startswith("driveline")):
+                bad += [f"{f.name}: {node.module}.{a.name}" for a in node.names if a.name.startswith("_")]
+                if any(part.startswith("_") for part in (node.module or "").split(".")):
+                    bad.append(f"{f.name}: {node.module}")
+            if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.attr.startswith("_") \
+                    and node.value.id in ("hbm", "ns", "exact", "continuation", "response", "parallel", "rattle"):
+                bad.append(f"{f.name}: {node.value.id}.{node.attr}")
+    assert not bad, bad

@@ -8,16 +8,6 @@ import driveline as dl
 from driveline import hbm, ns
 
 
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
-
-
-@pytest.fixture(scope="module")
-def drv(p):
-    return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
-
-
 def test_linear_system_against_its_analytic_steady_state(linear2):
     lin = linear2
     w = 1.1
@@ -113,11 +103,12 @@ def test_sweep_up_down_and_independent_share_the_table(drv):
 
 
 def test_divergence_stops_with_a_message_not_nans():
+    S = dl.response.Status
     # negative damping: the "steady state" grows without bound
     lin = dl.LinearSystem(np.eye(1), -5.0 * np.eye(1), np.eye(1),
                           dl.Excitation(mean=np.zeros(1), harmonics={1: np.array([1.0 + 0j])}))
     r = ns.steady_state(lin, 1.0, steps_per_period=256, max_periods=400, method="periods")
-    assert not r.success and r.status in (1, 2) and r.message
+    assert not r.success and r.status in (S.MAX_PERIODS, S.NON_FINITE) and r.message
     sw = ns.sweep(lin, [1.0], steps_per_period=256, max_periods=400, method="periods")
     assert not sw.success and sw.failures and sw.to_frame().empty
 

@@ -17,8 +17,13 @@ def test_run_keeps_the_order_of_the_tasks_serially_and_on_a_pool():
     seen = []
     parallel.run(_square_plus, tasks, progress=lambda d, n: seen.append((d, n)), cost=[1] * 6)
     assert seen == [(d, 6) for d in range(1, 7)]
+
+
+@pytest.mark.processes
+def test_run_keeps_the_order_on_a_pool():
+    tasks = [(i, 1) for i in range(6)]
     with parallel.local_executor(2) as ex:
-        assert parallel.run(_square_plus, tasks, ex, cost=[0, 5, 1, 4, 2, 3]) == want
+        assert parallel.run(_square_plus, tasks, ex, cost=[0, 5, 1, 4, 2, 3]) == [i * i + 1 for i in range(6)]
 
 
 def test_run_rejects_a_cost_per_task_mismatch():

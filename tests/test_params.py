@@ -10,11 +10,6 @@ import driveline as dl
 from driveline.params import load_paper_table
 
 
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
-
-
 def test_paper_values_are_converted_to_si(p):
     # radii and backlash are given in mm in the paper
     assert p.R_iu == pytest.approx(45.9e-3, rel=1e-12)

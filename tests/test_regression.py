@@ -25,7 +25,6 @@ def test_regression_check_detects_a_perturbed_and_a_missing_file(tmp_path):
 
 
 def test_sweep_regression_is_by_curve_distance(tmp_path):
-    from driveline.regression import compare_curves
 
     ref = pd.read_csv(REPO_ROOT / "data" / "results" / "fig07_sweep.csv")
     # the same curves with every point slid a quarter of the way to the next

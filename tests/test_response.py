@@ -76,7 +76,6 @@ def test_columns_of_the_driveline_are_the_design():
 ])
 def test_regimes_on_known_extremes(w_min, w_max, expected):
     assert response.classify_regime(w_min, w_max, 0.5) == expected
-    assert dl.spectra.classify_regime(w_min, w_max, 1.0) == expected  # the old name takes b
 
 
 def test_statistics_of_a_known_periodic_solution():
@@ -106,3 +105,65 @@ def test_statistics_of_a_known_periodic_solution():
     df = response.frame(Known.system, [Known(), Known()], extra={"segment": [0, 1]})
     assert list(df["segment"]) == [0, 1] and df.attrs["units"]["segment"] == "-"
     assert isinstance(df, pd.DataFrame) and len(df) == 2
+
+
+# -- one result and one sweep driver for every solver ----------------------------------------
+COMMON = ("system", "omega_bar", "success", "status", "message", "period", "omega", "multipliers", "stable",
+          "iterations", "nfev", "njev", "residual", "elapsed", "settings", "unstable_multipliers")
+
+
+def test_every_solver_returns_the_same_result_fields(drv_exact, p):
+    smooth = dl.Driveline(p)
+    results = {"hbm": hbm.solve(smooth, 1.0, 6), "ns": ns.steady_state(smooth, 1.0),
+               "exact": dl.exact.steady_state(drv_exact, 1.0)}
+    for name, r in results.items():
+        assert isinstance(r, response.PeriodicResult), name
+        assert r.success and isinstance(r.status, response.Status), name
+        for f in COMMON:
+            assert hasattr(r, f), (name, f)
+        assert r.period == pytest.approx(2 * np.pi / (1.0 * smooth.omega_ref))
+        assert r.multipliers is not None and r.stable is not None, name
+        assert r.stable == (r.unstable_multipliers == 0), name
+        assert r.nfev >= 1 and r.elapsed > 0 and r.settings, name
+        # the same multipliers in every solver's sense: the orbit is an attractor at omega_bar = 1
+        assert np.max(np.abs(r.multipliers)) < 1.0, name
+        assert list(r.time_history().columns) == ["t", "delta1", "delta2", "delta3", "F_gu"]
+    # the HBM's multipliers are exp(exponents T)
+    h = results["hbm"]
+    np.testing.assert_allclose(h.multipliers, np.exp(h.exponents * h.period))
+    with pytest.warns(DeprecationWarning):
+        assert results["exact"].floquet_multipliers is results["exact"].multipliers
+
+
+def test_one_point_sweep_driver_for_the_point_wise_solvers(drv_exact):
+    """ns and exact sweep through response.point_sweep: up, down and independent give one table."""
+    w = [0.6, 0.62, 0.64]
+    for solver in (ns, dl.exact):
+        up, down, ind = (solver.sweep(drv_exact if solver is dl.exact else dl.Driveline(drv_exact.params), w,
+                                      direction=d) for d in ("up", "down", "independent"))
+        assert isinstance(up, response.PointSweep) and up.success
+        assert [q.omega_bar for q in down.points] == w[::-1]
+        for other in (down, ind):
+            a = up.to_frame().sort_values("omega_bar")["delta2_max"].to_numpy()
+            b = other.to_frame().sort_values("omega_bar")["delta2_max"].to_numpy()
+            np.testing.assert_allclose(a, b, rtol=1e-7)
+    calls = []
+
+    def solve(wb, previous):
+        calls.append((wb, previous))
+        return dl.exact.steady_state(drv_exact, wb, y0=None if previous is None else previous.start_state)
+
+    pts, _ = response.point_sweep(solve, [0.61, 0.6], "up")
+    assert [c[0] for c in calls] == [0.6, 0.61] and calls[0][1] is None and calls[1][1] is pts[0]
+    with pytest.raises(ValueError, match="direction must be one of"):
+        response.point_sweep(solve, [0.6], "sideways")
+    with pytest.raises(ValueError, match="omega_bar must be a non-empty array of positive frequencies"):
+        response.point_sweep(solve, [], "up")
+
+
+def test_failures_are_one_record_type(p):
+    nat = hbm.sweep(dl.Driveline(p, dl.ModelI), (0.84, 0.87), harmonics=8, method="natural", max_iter=40,
+                    stability=False)
+    assert nat.failures and all(isinstance(f, response.Failure) for f in nat.failures)
+    d = nat.failures[0].as_dict()
+    assert set(d) == {"omega_bar", "status", "message", "residual", "recovered"} and isinstance(d["status"], int)

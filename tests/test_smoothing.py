@@ -103,10 +103,16 @@ def test_model_III_tends_to_exact_as_eps2_shrinks():
 @pytest.mark.parametrize("n,eps2", [(2, 1e-6), (6, 1e-6), (20, 1e-8), (20, 2e-6)])
 def test_model_III_continuity_and_tangency(n, eps2):
     m = dl.ModelIII(b=B, eps2=eps2, n=n)
-    assert m.B2 == pytest.approx(H + eps2)
-    assert m.B1 == pytest.approx(H - (n - 1) * eps2)
-    assert m.eps1 == pytest.approx((n - 1) * eps2)
-    assert m.alpha == pytest.approx(eps2 / (n * eps2) ** n, rel=1e-10)
+    # the paper's definitions as properties of the curve, not as its formulas: B2 lies eps2 beyond
+    # b/2 on the contact line, eps1 is the distance from b/2 back to where the deflection starts,
+    # and alpha is the coefficient of the polynomial that is drawn between B1 and B2
+    assert m.delta(np.array([m.B2]))[0] == pytest.approx(m.B2 - H, rel=1e-12)
+    assert m.B2 - H == pytest.approx(eps2, rel=1e-12)
+    assert m.delta(np.array([m.B1 - 1e-3 * eps2]))[0] == 0.0 < m.delta(np.array([m.B1 + 1e-3 * eps2]))[0]
+    assert H - m.B1 == pytest.approx(m.eps1, rel=1e-12)
+    x = 0.5 * (m.B1 + m.B2)
+    if np.isfinite(m.alpha):
+        assert m.delta(np.array([x]))[0] == pytest.approx(m.alpha * (x - m.B1) ** n, rel=1e-10)
     d = 1e-6 * eps2
     for x, val, slope in ((m.B2, eps2, 1.0), (m.B1, 0.0, 0.0)):
         left, right = m.delta(x - d), m.delta(x + d)

@@ -1,21 +1,21 @@
 """Every status of every result class is reached, with the words its docstring documents.
 
-HBMResult (0-5), HBMSweep (0-6), NSResult (0-2), NSSweep (0-1); the
+One number means one thing for every solver (:class:`driveline.response.Status`,
+:class:`driveline.response.SweepStatus`). HBMResult: converged, max_iter,
+line search, singular, non-finite, homotopy; NSResult: converged,
+max_periods, non-finite; ExactResult (``tests/test_exact.py``): converged,
+max_iter, chattering, non-finite. HBMSweep (0-6), NSSweep (0-1); the
 continuation's own statuses (0-3) are reached through the sweep's 0, 2, 3, 4.
 """
 
 import warnings
 
 import numpy as np
-import pytest
 
 import driveline as dl
-from driveline import hbm, ns
-
-
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
+from driveline import exact, hbm, ns
+from driveline.response import Status as S
+from driveline.response import SweepStatus
 
 
 def singular_system():
@@ -31,17 +31,22 @@ def check(result, status, table):
 
 
 def test_every_status_has_its_words():
-    assert set(hbm.RESULT_STATUS) == set(range(6))
-    assert set(hbm.SWEEP_STATUS) == set(range(7))
-    assert set(ns.RESULT_STATUS) == set(range(3))
-    assert set(ns.SWEEP_STATUS) == set(range(2))
+    assert set(hbm.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.LINE_SEARCH, S.SINGULAR, S.NON_FINITE, S.HOMOTOPY}
+    assert set(hbm.SWEEP_STATUS) == set(SweepStatus)
+    assert set(ns.RESULT_STATUS) == {S.CONVERGED, S.MAX_PERIODS, S.NON_FINITE}
+    assert set(exact.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.CHATTERING, S.NON_FINITE}
+    assert set(ns.SWEEP_STATUS) == {SweepStatus.COMPLETE, SweepStatus.WITH_FAILURES}
+    # every solver's statuses are members of the one table, so one number has one meaning
+    for table in (hbm.RESULT_STATUS, ns.RESULT_STATUS, exact.RESULT_STATUS):
+        assert all(isinstance(k, S) for k in table)
     for table, doc in ((hbm.RESULT_STATUS, hbm.HBMResult.__doc__), (hbm.SWEEP_STATUS, hbm.HBMSweep.__doc__),
-                       (ns.RESULT_STATUS, ns.NSResult.__doc__), (ns.SWEEP_STATUS, ns.NSSweep.__doc__)):
+                       (ns.RESULT_STATUS, ns.NSResult.__doc__), (ns.SWEEP_STATUS, ns.NSSweep.__doc__),
+                       (exact.RESULT_STATUS, exact.ExactResult.__doc__)):
         flat = " ".join(doc.split())
         for k, words in table.items():
-            # the docstring states each status with the table's words (up to a leading "stopped:")
-            key = words.replace("stopped: ", "").split(" (")[0].split(";")[0]
-            assert key in flat, (k, key)
+            # the docstring states each status by its number and the table's words
+            key = words.split(" (")[0].split(";")[0]
+            assert f"{int(k)} {key}" in flat, (k, key)
 
 
 # -- HBMResult ------------------------------------------------------------------
@@ -82,7 +87,7 @@ def test_hbm_sweep_statuses(p):
     assert stuck.points[-1].omega_bar < 0.86
     restarted = hbm.sweep(m1, (0.84, 0.87), harmonics=8, stability=False, restart=True)
     check(restarted, 1, hbm.SWEEP_STATUS)
-    assert restarted.points[-1].omega_bar == 0.87 and restarted.failures[0]["status"] == 2
+    assert restarted.points[-1].omega_bar == 0.87 and restarted.failures[0].status == SweepStatus.STEP_MIN
     check(hbm.sweep(duff, (0.5, 2.5), harmonics=1, step=0.02, max_steps=3, stability=False), 3,
           hbm.SWEEP_STATUS)
     # sweeping down the lower branch of the hardening Duffing: it folds at 1.35
@@ -97,15 +102,15 @@ def test_hbm_sweep_statuses(p):
 def test_ns_statuses(linear2):
     check(ns.steady_state(linear2, 1.1, steps_per_period=512), 0, ns.RESULT_STATUS)
     # from rest, the lightly damped modes need more than three periods to settle
-    check(ns.steady_state(linear2, 1.1, y0=np.zeros(4), steps_per_period=512, method="periods", max_periods=3), 1,
-          ns.RESULT_STATUS)
+    check(ns.steady_state(linear2, 1.1, y0=np.zeros(4), steps_per_period=512, method="periods", max_periods=3),
+          S.MAX_PERIODS, ns.RESULT_STATUS)
     grow = dl.LinearSystem(np.eye(1), -5.0 * np.eye(1), np.eye(1),
                            dl.Excitation(mean=np.zeros(1), harmonics={1: np.array([1.0 + 0j])}))
     r = ns.steady_state(grow, 1.0, steps_per_period=256, max_periods=400, method="periods")
-    check(r, 2, ns.RESULT_STATUS)
+    check(r, S.NON_FINITE, ns.RESULT_STATUS)
     assert r.t.size == 0 and r.y.shape == (2, 0)
     ok = ns.sweep(linear2, [1.0, 1.1], steps_per_period=512)
     check(ok, 0, ns.SWEEP_STATUS)
     bad = ns.sweep(grow, [1.0], steps_per_period=256, max_periods=400, method="periods")
     check(bad, 1, ns.SWEEP_STATUS)
-    assert bad.failures[0]["status"] == 2 and bad.to_frame().empty
+    assert bad.failures[0].status == S.NON_FINITE and bad.to_frame().empty

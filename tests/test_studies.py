@@ -9,11 +9,6 @@ from driveline import hbm, studies
 from driveline.studies import hbm_vs_ns
 
 
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
-
-
 # -- crossings and bands ---------------------------------------------------------
 def test_crossings_follow_the_path_and_never_cross_a_restart():
     # delta2_min dips below b/2 = 1 between 0.2 and 0.8, with a restart (segment 1) at 0.6
@@ -143,7 +138,7 @@ def test_natural_protocol_stops_at_the_first_failure_and_is_diagnosed(p):
     assert not v["accomplished"] and v["status"] == 6
     sw = v["sweep"]
     assert len(sw.failures) == 1
-    assert v["omega_bar_reached"] == pytest.approx(sw.failures[0]["omega_bar"])
+    assert v["omega_bar_reached"] == pytest.approx(sw.failures[0].omega_bar)
     a = studies.feasibility(dl.Driveline(p, dl.ModelI), 8, "arclength")
     assert not a["accomplished"] and a["status"] == 2 and a["omega_bar_reached"] < 1.5
     diag = studies.failure_diagnosis([v, a])

@@ -7,94 +7,84 @@ from scipy.integrate import solve_ivp
 import driveline as dl
 
 
-@pytest.fixture(scope="module")
-def p():
-    return dl.DrivelineParams.paper()
-
-
-@pytest.fixture(scope="module")
-def sys3(p):
-    return dl.Driveline(p, dl.ModelIII(b=p.b, eps2=p.eps2, n=p.n))
-
-
-def test_systems_implement_the_protocol(sys3):
+def test_systems_implement_the_protocol(drv):
     lin = dl.LinearSystem(np.eye(2), 0.1 * np.eye(2), np.diag([1.0, 4.0]),
                           dl.Excitation(mean=np.zeros(2), harmonics={1: np.array([1.0, 0.0])}))
     osc = dl.ClearanceOscillator(m=1.0, c=0.1, k=1.0, backlash=dl.ExactBacklash(b=1.0))
-    for s in (sys3, lin, osc):
+    for s in (drv, lin, osc):
         assert isinstance(s, dl.MechanicalSystem)
         x = np.zeros((s.ndof, 7))
         assert s.nonlinear_force(x).shape == (s.ndof, 7)
         assert s.nonlinear_jacobian(x).shape == (s.ndof, s.ndof, 7)
 
 
-def test_engaged_mode_is_omega_N(sys3, p):
-    f = sys3.natural_frequencies(engaged=True)
+def test_engaged_mode_is_omega_N(drv, p):
+    f = drv.natural_frequencies(engaged=True)
     assert f.shape == (3,)
     # the paper's 47.6 Hz, from the engaged model, to 0.1 %
     assert f[1] == pytest.approx(p.f_N, rel=1e-3)
     # the contact mode of the unloaded gear: sqrt(k_g / m_eq)-like, about 4.2 kHz
     assert 4.0e3 < f[2] < 4.4e3
-    free = sys3.natural_frequencies(engaged=False)
+    free = drv.natural_frequencies(engaged=False)
     assert free[0] == pytest.approx(0.0, abs=1e-6)  # the floating gear
     assert 40 < free[2] < 60
 
 
-def test_reduced_frequencies_equal_the_full_model(sys3, p):
+def test_reduced_frequencies_equal_the_full_model(drv, p, full_model):
     import scipy.linalg as sla
 
-    M4, C4, K4 = sys3.full_matrices()
+    M4, C4, K4 = full_model(drv).matrices()
     r = np.array([0.0, p.R_iu, p.R_ou, 0.0])
     w2 = sla.eigh(K4 + p.k_g * np.outer(r, r), M4, eigvals_only=True)
     f4 = np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi)
     assert f4[0] == pytest.approx(0.0, abs=1e-3)  # rigid-body mode, removed by the reduction
-    np.testing.assert_allclose(sys3.natural_frequencies(True), f4[1:], rtol=1e-9)
+    np.testing.assert_allclose(drv.natural_frequencies(True), f4[1:], rtol=1e-9)
 
 
-def test_damping_readings(sys3, p):
-    z = sys3.modal_damping_ratios(engaged=True)
+def test_damping_readings(drv, p):
+    z = drv.modal_damping_ratios(engaged=True)
     # stiffness-proportional c_f, c_ve: 5 % on the 47.6 Hz engaged mode
     assert z[1] == pytest.approx(0.05, rel=2e-3)
     # a literal 5 % on both low elastic modes needs a negative c_f; the closest
     # physical choice (c_f = 0, the same c_ve) misses 5 % on one of the two modes
     for engaged, modes in ((True, [0, 1]), (False, [1, 2])):
-        lit = sys3.modal_damping_for(0.05, engaged=engaged)
+        lit = drv.modal_damping_for(0.05, engaged=engaged)
         assert lit["c_f"] < 0
         clipped = dl.Driveline(p.replace(c_f=0.0, c_ve=lit["c_ve"]))
         zc = clipped.modal_damping_ratios(engaged=engaged)[modes]
         assert np.max(np.abs(zc - 0.05)) > 0.005, zc
 
 
-def test_literal_damping_solution_is_exact(sys3, p):
+def test_literal_damping_solution_is_exact(drv, p):
     # plugging the (unphysical) solution back in gives 5 % on both modes
-    lit = sys3.modal_damping_for(0.05, engaged=False)
-    C = sys3.C.copy()
+    lit = drv.modal_damping_for(0.05, engaged=False)
+    C = drv.C.copy()
     C[0, 0], C[2, 2] = lit["c_f"], lit["c_ve"]
     import scipy.linalg as sla
 
-    w2, V = sla.eigh(sys3.linear_stiffness(False), sys3.M)
+    w2, V = sla.eigh(drv.linear_stiffness(False), drv.M)
     for i in (1, 2):
         v = V[:, i]
-        assert v @ C @ v / (2 * np.sqrt(w2[i]) * (v @ sys3.M @ v)) == pytest.approx(0.05, rel=1e-9)
+        assert v @ C @ v / (2 * np.sqrt(w2[i]) * (v @ drv.M @ v)) == pytest.approx(0.05, rel=1e-9)
 
 
-def test_reduced_frequency_response_equals_full_model(sys3, p):
+def test_reduced_frequency_response_equals_full_model(drv, p, full_model):
     """Linear check: the engaged 4-DOF response, mapped to relative coordinates."""
-    M4, C4, K4 = sys3.full_matrices()
+    M4, C4, K4 = full_model(drv).matrices()
     r = np.array([0.0, p.R_iu, p.R_ou, 0.0])
     K4e = K4 + p.k_g * np.outer(r, r)
-    Kr = sys3.linear_stiffness(engaged=True)
+    Kr = drv.linear_stiffness(engaged=True)
     F4 = np.array([p.T_p1 * np.exp(1j * p.phi_p1), 0, 0, 0])
-    F3 = sys3.excitation.harmonics[1]
+    F3 = drv.excitation.harmonics[1]
     for fbar in (0.3, 0.9, 1.0, 1.7, 50.0):
         w = fbar * p.omega_N
         th = np.linalg.solve(K4e - w**2 * M4 + 1j * w * C4, F4)
-        x4 = sys3.to_relative(th)
-        x3 = np.linalg.solve(Kr - w**2 * sys3.M + 1j * w * sys3.C, F3)
+        x4 = full_model(drv).to_relative(th)
+        x3 = np.linalg.solve(Kr - w**2 * drv.M + 1j * w * drv.C, F3)
         np.testing.assert_allclose(x3, x4, rtol=1e-9, atol=1e-14 * np.abs(x4).max())
 
 
-def test_reduced_time_response_equals_full_model(p):
+def test_reduced_time_response_equals_full_model(p, full_model):
     """Nonlinear check: integrate Eq. (1) in absolute coordinates and the reduced model.
 
     A softer mesh keeps the integration short; the reduction is exact for any
@@ -103,14 +93,15 @@ def test_reduced_time_response_equals_full_model(p):
     """
     q = p.replace(k_g=1e6, eps2=1e-7)
     s = dl.Driveline(q, dl.ModelIII(b=q.b, eps2=q.eps2, n=q.n))
-    M4, C4, K4 = s.full_matrices()
+    eq1 = full_model(s)
+    M4, C4, K4 = eq1.matrices()
     w = 0.9 * q.omega_N
     M4inv = np.linalg.inv(M4)
     Minv = np.linalg.inv(s.M)
 
     def full(t, y):
         th, om = y[:4], y[4:]
-        rhs = s.full_excitation(t, w) - C4 @ om - K4 @ th - s.full_nonlinear_force(th)
+        rhs = eq1.excitation(t, w) - C4 @ om - K4 @ th - eq1.nonlinear_force(th)
         return np.concatenate([om, M4inv @ rhs])
 
     def reduced(t, y):
@@ -123,7 +114,7 @@ def test_reduced_time_response_equals_full_model(p):
     a = solve_ivp(full, (0, t[-1]), np.zeros(8), **kw)
     b = solve_ivp(reduced, (0, t[-1]), np.zeros(6), **kw)
     assert a.success and b.success
-    rel_a = s.to_relative(a.y[:4])
+    rel_a = eq1.to_relative(a.y[:4])
     for i in range(3):
         scale = np.abs(rel_a[i]).max()
         assert scale > 0
@@ -132,25 +123,25 @@ def test_reduced_time_response_equals_full_model(p):
     assert rel_a[1].min() < q.b / 2 < rel_a[1].max()
 
 
-def test_mesh_force_and_jacobian(sys3, p):
+def test_mesh_force_and_jacobian(drv, p):
     rho = np.linspace(-2 * p.b, 2 * p.b, 101)
-    np.testing.assert_allclose(sys3.mesh_force(rho), p.k_g * sys3.backlash.delta(rho))
+    np.testing.assert_allclose(drv.mesh_force(rho), p.k_g * drv.backlash.delta(rho))
     x = np.zeros((3, rho.size))
     x[1] = rho
     x[0], x[2] = 0.01, -0.02
-    J = sys3.nonlinear_jacobian(x)
+    J = drv.nonlinear_jacobian(x)
     h = 1e-4 * p.eps2
     for j in range(3):
         dx = np.zeros_like(x)
         dx[j] = h
-        fd = (sys3.nonlinear_force(x + dx) - sys3.nonlinear_force(x - dx)) / (2 * h)
+        fd = (drv.nonlinear_force(x + dx) - drv.nonlinear_force(x - dx)) / (2 * h)
         np.testing.assert_allclose(J[:, j], fd, rtol=1e-6, atol=1e-6 * p.k_g)
 
 
-def test_mean_load_is_the_unloaded_gear_drag(sys3, p):
+def test_mean_load_is_the_unloaded_gear_drag(drv, p):
     # the mean generalised force on rho_u is essentially T_Du / R_ou (N);
     # the small rest is the inertial load of the Eq. (3) imbalance
-    assert sys3.excitation.mean[1] == pytest.approx(p.T_Du / p.R_ou, rel=1e-3)
+    assert drv.excitation.mean[1] == pytest.approx(p.T_Du / p.R_ou, rel=1e-3)
 
 
 def test_driveline_rejects_bad_input(p):

@@ -25,11 +25,11 @@ Units in every frame: SI; new tables carry the unit in the column name
 """
 
 from ._base import BranchGap, Study, branch_gap, branch_values, crossings, impact_bands
+from .effect import SETTINGS, exact_reference, observed_order, smoothing_convergence, smoothing_effect
 from .feasibility_study import (
     BASE,
     MODELS,
     PROCEDURES,
-    PROTOCOL,
     Procedure,
     eps2_bisection,
     feasibility,
@@ -40,9 +40,6 @@ from .feasibility_study import (
     table3_feasibility,
     table4_min_eps2,
 )
-from .effect import SETTINGS, exact_reference, observed_order, smoothing_convergence, smoothing_effect
-from .maps import rattle_maps
-from .mechanism import failure_diagnosis, locate_folds, why_hbm_fails
 from .hbm_sweeps import comparison_grid, contact_loss_eps2, fig07_model_sweeps, fig13_eps2_effect
 from .hbm_vs_ns import (
     fig08_hbm_vs_ns,
@@ -53,6 +50,8 @@ from .hbm_vs_ns import (
     ns_accuracy,
     operating_points,
 )
+from .maps import rattle_maps
+from .mechanism import failure_diagnosis, why_hbm_fails
 from .model import fig02_mesh_force, model_summary
 from .registry import REGISTRY, Chapter, chapter
 from .smoothing import fig03_unit_steps, fig04_model3_order, fig05_model3_eps2, fig06_model_comparison
@@ -65,9 +64,9 @@ __all__ = [
     "fig07_model_sweeps", "fig13_eps2_effect", "contact_loss_eps2", "comparison_grid",
     "fig08_hbm_vs_ns", "operating_points", "fig09_time_histories", "fig10_mesh_force",
     "fig11_spectra_delta2", "fig12_spectra_force", "ns_accuracy",
-    "PROTOCOL", "MODELS", "Procedure", "BASE", "PROCEDURES", "feasibility", "procedure_map", "eps2_bisection",
+    "MODELS", "Procedure", "BASE", "PROCEDURES", "feasibility", "procedure_map", "eps2_bisection",
     "paper_table3", "paper_table4", "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy",
-    "failure_diagnosis", "locate_folds", "why_hbm_fails",
+    "failure_diagnosis", "why_hbm_fails",
     "exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order",
     "rattle_maps",
 ]

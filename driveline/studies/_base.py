@@ -22,9 +22,9 @@ from typing import Any, Iterable, Sequence
 import numpy as np
 import pandas as pd
 
-from .._paths import results_path
 from ..hbm import HBMSweep
 from ..params import DrivelineParams
+from ..paths import results_path
 
 __all__ = ["Study", "paper_params", "sweep_frame", "require", "crossings", "impact_bands",
            "branch_values", "BranchGap", "branch_gap"]

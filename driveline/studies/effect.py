@@ -22,16 +22,14 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from scipy.integrate import solve_ivp
 
 from .. import exact, hbm, ns, parallel
 from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
+from ..paper import Driveline
 from ..params import DrivelineParams
 from ..smoothing import ExactBacklash, ModelI, ModelII, ModelIII
-from ..assembly import Driveline
-from ._base import (Study, branch_gap, branch_values, crossings, impact_bands, paper_params, require,
-                    sweep_frame)
+from ._base import Study, branch_gap, branch_values, crossings, impact_bands, paper_params, require, sweep_frame
 
 __all__ = ["exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order"]
 
@@ -41,33 +39,6 @@ GRID = np.round(np.linspace(0.5, 1.5, 101), 12)
 #: the extremes compared, and what each error is relative to
 EXTREMES = {"delta1_max": "delta1 range", "delta1_min": "delta1 range", "delta2_max": "b/2",
             "delta2_min": "b/2", "force_max": "largest |F|", "force_min": "largest |F|"}
-
-
-def _ivp_period(system: Driveline, y0: np.ndarray, omega_bar: float, rtol: float = 1e-13,
-                max_step_per_period: int | None = 5000) -> dict[str, Any]:
-    """One period by DOP853 with the contact events located, from y0 (``rtol``; the step at most
-    ``1 / max_step_per_period`` of the period, None for no limit)."""
-    n = system.ndof
-    Minv = np.linalg.inv(system.M)
-    MC, MK = Minv @ system.C, Minv @ system.K
-    w = omega_bar * system.omega_ref
-    T = 2 * np.pi / w
-    e = system.elements[0]
-    d, k, h = e.direction, e.stiffness, e.law.half_gap
-    f0, F1, md = Minv @ system.excitation.mean, Minv @ system.excitation.harmonics[1], Minv @ d
-
-    def f(t, y):
-        x, v = y[:n], y[n:]
-        u = d @ x
-        g = u - h if u > h else (u + h if u < -h else 0.0)
-        return np.concatenate([v, f0 + (F1 * np.exp(1j * w * t)).real - MC @ v - MK @ x - k * g * md])
-
-    evs = [lambda t, y, c=c: d @ y[:n] - c for c in (-h, h)]
-    t0 = time.perf_counter()
-    sol = solve_ivp(f, (0, T), y0, method="DOP853", rtol=rtol, atol=rtol * 1e-5,
-                    events=evs, max_step=T / max_step_per_period if max_step_per_period else np.inf)
-    return {"y": sol.y[:, -1], "events": np.sort(np.concatenate(sol.t_events)), "T": T,
-            "seconds": time.perf_counter() - t0, "success": sol.success}
 
 
 @cached
@@ -83,7 +54,7 @@ def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float
     rows, times = [], []
     for w in check_at:
         r = require(exact.steady_state(sys_, w), f"the exact steady state at omega_bar = {w}")
-        ref = _ivp_period(sys_, r.y0, w)
+        ref = ns.reference_period(sys_, r.y0, w)
         scale = np.concatenate([sys_.x_scale, sys_.x_scale * w * sys_.omega_ref])
         same = len(ref["events"]) == len(r.events)
         if not same:
@@ -95,7 +66,7 @@ def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float
         rows.append({"omega_bar": w, "events_exact": len(r.events), "events_ivp": len(ref["events"]),
                      "event_time_error_per_period": t_err,
                      "state_error_scaled": float(np.max(np.abs(ref["y"] - r.y0) / scale)),
-                     "multiplier_max": float(np.max(np.abs(r.floquet_multipliers)))})
+                     "multiplier_max": float(np.max(np.abs(r.multipliers)))})
         times.append({"what": f"one steady state at omega_bar = {w:g}: exact (shooting)", "seconds": r.elapsed})
         times.append({"what": f"one period at omega_bar = {w:g}: solve_ivp with events", "seconds": ref["seconds"]})
     check = pd.DataFrame(rows)
@@ -152,17 +123,6 @@ def _ns_task(params: DrivelineParams, key: str, value: float, omega_bar: float, 
             "seconds": r.elapsed}
 
 
-def _fourier(X: np.ndarray, N: int) -> np.ndarray:
-    """``[a_0, a_1, b_1, ..., a_N, b_N]`` of each row of X, sampled uniformly over one period."""
-    n = X.shape[1]
-    F = np.fft.rfft(X, axis=1) / n
-    Z = np.empty((X.shape[0], 2 * N + 1))
-    Z[:, 0] = F[:, 0].real
-    Z[:, 1::2] = 2 * F[:, 1:N + 1].real
-    Z[:, 2::2] = -2 * F[:, 1:N + 1].imag
-    return Z
-
-
 def _hbm_exact_task(params: DrivelineParams, omega_bar: float, harmonics: tuple[int, ...], n_time: int) -> list[dict]:
     """The HBM of the exact law at one frequency for each N, from the exact orbit's truncated
     Fourier series (the HBM solution nearest the exact one; ``route`` "exact series"); failing
@@ -176,17 +136,16 @@ def _hbm_exact_task(params: DrivelineParams, omega_bar: float, harmonics: tuple[
     rows, prev = [], None
     for N in harmonics:
         t0 = time.perf_counter()
-        Z0 = _fourier(X_e, N)
-        trunc = float(np.sqrt(np.mean((hbm_eval(Z0, n_time)[1] - X_e[1]) ** 2)) / scale["b/2"])
-        sol = hbm.solve(sys_, omega_bar, N, n_time=n_time, guess=Z0, homotopy=False, stability=False,
-                        max_iter=100)
+        hb = hbm.HarmonicBalance(sys_, N, n_time=n_time)
+        Z0 = hbm.coefficients_of_samples(X_e, N)
+        trunc = float(np.sqrt(np.mean((hb.time_samples(Z0.ravel())[1] - X_e[1]) ** 2)) / scale["b/2"])
+        sol = hbm.solve(sys_, omega_bar, guess=Z0, homotopy=False, stability=False, max_iter=100, hb=hb)
         how = "exact series"
         if not sol.success and prev is not None:
             Z = np.zeros((sys_.ndof, 2 * N + 1))
             m = min(prev.shape[1], 2 * N + 1)
             Z[:, :m] = prev[:, :m]
-            sol = hbm.solve(sys_, omega_bar, N, n_time=n_time, guess=Z, homotopy=False, stability=False,
-                            max_iter=100)
+            sol = hbm.solve(sys_, omega_bar, guess=Z, homotopy=False, stability=False, max_iter=100, hb=hb)
             how = "previous N"
         row = {"omega_bar": omega_bar, "harmonics": N, "n_time": n_time, "success": bool(sol.success),
                "route": how if sol.success else "", "rms_truncation_delta2_rel": trunc,
@@ -200,13 +159,6 @@ def _hbm_exact_task(params: DrivelineParams, omega_bar: float, harmonics: tuple[
             prev = sol.coefficients
         rows.append(row)
     return rows
-
-
-def hbm_eval(Z: np.ndarray, n: int) -> np.ndarray:
-    """Rows of coefficients ``[a_0, a_1, b_1, ...]`` evaluated at n uniform instants of the period."""
-    N = (Z.shape[1] - 1) // 2
-    ph = np.outer(np.arange(1, N + 1), 2 * np.pi * np.arange(n) / n)
-    return Z[:, :1] + Z[:, 1::2] @ np.cos(ph) + Z[:, 2::2] @ np.sin(ph)
 
 
 @cached

@@ -10,16 +10,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from .. import _stability, hbm, ns, parallel
+from .. import hbm, ns, parallel
 from ..cache import cached
 from ..claims import claims_frame, load_claims, load_paper_tables, verdict
 from ..hbm import default_n_time
+from ..paper import Driveline
 from ..params import DrivelineParams
 from ..smoothing import BACKLASH_MODELS, ModelIII
-from ..assembly import Driveline
-from ._base import Study, branch_gap, branch_values, paper_params, require, sweep_frame
+from ._base import Study, branch_gap, branch_values, paper_params, sweep_frame
 
-__all__ = ["PROTOCOL", "MODELS", "RANGE", "Procedure", "BASE", "PROCEDURES", "TABLE4_PROCEDURES", "VARIANTS",
+__all__ = ["MODELS", "RANGE", "Procedure", "BASE", "PROCEDURES", "TABLE4_PROCEDURES", "VARIANTS",
            "feasibility", "paper_table3", "paper_table4", "table4_params", "table3_pattern", "pattern_table",
            "procedure_map", "eps2_bisection", "min_eps2_table",
            "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy"]
@@ -95,8 +95,8 @@ class Procedure:
         sw = self.sweep(system, harmonics)
         if self.method == "natural":
             ok = sw.status in (0, 1) and len(sw.points) == sw.settings.get("grid_points", -1)
-            unrecovered = [f for f in sw.failures if not f["message"].endswith("recovered by a fresh solve")]
-            reached = unrecovered[0]["omega_bar"] if unrecovered else max(q.omega_bar for q in sw.points)
+            unrecovered = [f for f in sw.failures if not f.recovered]
+            reached = unrecovered[0].omega_bar if unrecovered else max(q.omega_bar for q in sw.points)
         else:
             ok = sw.status == 0
             reached = max((q.omega_bar for q in sw.points), default=np.nan)
@@ -123,16 +123,6 @@ PROCEDURES: tuple[Procedure, ...] = (
     *(Procedure("arclength", f"arclength, {'64N' if n is None else n} samples", method="arclength",
                 n_time=n, max_iter=8) for n in (None, 4096)),
 )
-
-#: the protocol's settings of the base procedures, as the earlier book stated them
-PROTOCOL = {
-    "omega_bar": RANGE,
-    "h_min": 1e-6,             # arclength: the step may not fall below this
-    "natural_step": BASE.step,  # natural stepping: omega_bar step
-    "natural_max_iter": BASE.max_iter,  # natural stepping: Newton iterations per point
-    "arclength_max_iter": 8,   # arclength: corrector iterations per step
-}
-
 
 def paper_table3() -> dict[tuple[str, int], bool]:
     """Table 3 of the paper: ``{(model key, N): feasible}``."""
@@ -420,7 +410,7 @@ def table3_feasibility(params: DrivelineParams | None = None, harmonics: tuple[i
             claims=claims),
         verdict(
             "table3_any_sigma",
-            f"Models I and II beyond N = 6 accomplished at sigma_g = "
+            "Models I and II beyond N = 6 accomplished at sigma_g = "
             + ", ".join(f"{s:g}" for s in sorted(set(sig["sigma_per_m"]))) + " 1/m: natural stepping "
             f"{int(sig_nat['accomplished'].sum())} of {len(sig_nat)} runs; arclength "
             f"{int(sig_arc['accomplished'].sum())} of {len(sig_arc)}",
@@ -433,7 +423,8 @@ def table3_feasibility(params: DrivelineParams | None = None, harmonics: tuple[i
     timing = mp[["family", "procedure", "model", "harmonics", "sigma_per_m", "seconds"]]
     return Study("table3", {"map": mp.drop(columns=["seconds"]), "pattern": pat, "timing": timing},
                  claims_frame(rows), {"harmonics": list(harmonics), "procedures": [q.label for q in PROCEDURES],
-                                       "natural": natural, "sigmas": [p.sigma_g, *SIGMAS]})
+                                       "natural": natural, "sigmas": [p.sigma_g, *SIGMAS],
+                                       "paper_table3": [[m, N, ok] for (m, N), ok in paper_table3().items()]})
 
 
 @cached

@@ -8,9 +8,9 @@ import pandas as pd
 from .. import hbm
 from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
+from ..paper import Driveline
 from ..params import DrivelineParams
 from ..smoothing import ModelI, ModelII, ModelIII
-from ..assembly import Driveline
 from ._base import Study, branch_gap, branch_values, impact_bands, paper_params, sweep_frame
 
 __all__ = ["fig07_model_sweeps", "fig13_eps2_effect", "contact_loss_eps2", "comparison_grid"]
@@ -46,9 +46,10 @@ def fig07_model_sweeps(
         sweeps[cls.key] = sw
         frames.append(sweep_frame(sw, name, model=cls.key))
         for f in sw.failures:
-            fails.append({"case": name, "model": cls.key, **f})
+            fails.append({"case": name, "model": cls.key, **f.as_dict()})
     sweep_df = pd.concat(frames, ignore_index=True)
     fail_df = pd.DataFrame(fails, columns=["case", "model", "omega_bar", "status", "message", "residual"])
+    fail_df = fail_df.astype({"status": int})
     h = 0.5 * p.b
     grid = comparison_grid(omega_bar)
     cols = ("delta2_max", "delta2_mean", "delta2_min")

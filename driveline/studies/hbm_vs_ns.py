@@ -11,8 +11,8 @@ from scipy.integrate import solve_ivp
 from .. import hbm, ns, response
 from ..cache import cached
 from ..claims import claims_frame, load_claims, load_paper_tables, verdict
+from ..paper import Driveline
 from ..params import DrivelineParams
-from ..assembly import Driveline
 from ._base import Study, branch_gap, branch_values, impact_bands, paper_params, require, sweep_frame
 
 __all__ = ["fig08_hbm_vs_ns", "operating_points", "fig09_time_histories", "fig10_mesh_force",
@@ -47,7 +47,8 @@ def fig08_hbm_vs_ns(
     fails = []
     for name, s in (("NS up", up), ("NS down", down)):
         frames.append(sweep_frame(s, name, method="NS", direction=s.direction))
-        fails += [{"case": name, **f} for f in s.failures]
+        fails += [{"case": name, **{k: v for k, v in f.as_dict().items() if k in ("omega_bar", "status", "message")}}
+                  for f in s.failures]
     sweep_df = pd.concat(frames, ignore_index=True)
     paper_t = load_paper_tables()["timings"]
     timing = pd.DataFrame([

@@ -17,9 +17,9 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from .._paths import DATA_DIR
 from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
+from ..paths import DATA_DIR
 from ..rattle import RATTLE_INDEX, rattle_map
 from ..systemfile import load_assembly
 from ._base import Study

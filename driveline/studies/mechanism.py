@@ -12,104 +12,24 @@ event.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from .. import _stability, hbm, ns, parallel
-from .._newton import newton
+from .. import hbm, ns, parallel
 from ..cache import cached
 from ..claims import claims_frame
-from ..continuation import _tangent
+from ..hbm import locate_folds
+from ..paper import Driveline
 from ..params import DrivelineParams
-from ..assembly import Driveline
 from ._base import Study, crossings, paper_params
 from .feasibility_study import BASE, MODELS, RANGE
 
-__all__ = ["tangents", "locate_folds", "sheet_counts", "stability_changes", "grazing_events",
+__all__ = ["sheet_counts", "stability_changes", "grazing_events",
            "failure_diagnosis", "natural_failures", "reversal", "why_hbm_fails"]
-
-
-def _u(q: hbm.HBMResult) -> np.ndarray:
-    return np.concatenate([q.coefficients.ravel() / q.hb.scale, [q.omega_bar]])
-
-
-def tangents(sw: hbm.HBMSweep) -> np.ndarray:
-    """Unit tangents (scaled unknowns, omega_bar) of every point, oriented along the path."""
-    out = np.empty((len(sw.points), sw.points[0].hb.size + 1))
-    fun = sw.points[0].hb.scaled()
-    segs = sw.segments or [0] * len(sw.points)
-    for i, q in enumerate(sw.points):
-        nb = i + 1 if i + 1 < len(sw.points) and segs[i + 1] == segs[i] else i - 1
-        sec = _u(sw.points[nb]) - _u(q)
-        sec = sec if nb > i else -sec
-        _, Ju, Jl = fun(_u(q)[:-1], q.omega_bar)
-        out[i] = _tangent(Ju, Jl, sec / (np.linalg.norm(sec) or 1.0))
-    return out
-
-
-def locate_folds(sw: hbm.HBMSweep, tol: float = 1e-12, max_bisections: int = 60) -> pd.DataFrame:
-    """Every fold of the branch, located between the two points around it.
-
-    A fold lies between consecutive points (of one segment) whose tangents'
-    omega_bar components differ in sign. From the first of them, points of the
-    branch are corrected on planes normal to its tangent at distance h, and
-    h is bisected on the sign of the omega_bar component of the tangent there
-    until the bracket is below ``tol`` (relative to the distance of the two
-    points). Columns: ``omega_bar`` of the fold, ``index`` of the point
-    before it, ``segment``, ``bracket`` (the final width in omega_bar),
-    ``kind`` ("upper": the branch turns back to lower omega_bar, "lower":
-    to higher), and the sweep-table statistics of the solution at the fold.
-    """
-    if len(sw.points) < 2:
-        return pd.DataFrame(columns=["omega_bar", "index", "segment", "bracket", "kind"])
-    T = tangents(sw)
-    hb = sw.points[0].hb
-    fun = hb.scaled()
-    n = hb.size
-    segs = sw.segments or [0] * len(sw.points)
-    rows = []
-    for i in range(len(sw.points) - 1):
-        if segs[i] != segs[i + 1] or np.sign(T[i, -1]) == np.sign(T[i + 1, -1]) or T[i, -1] == 0:
-            continue
-        a, t = _u(sw.points[i]), T[i]
-        lo, hi = 0.0, float(t @ (_u(sw.points[i + 1]) - a))
-        best = _u(sw.points[i + 1])
-        width = hi
-        for _ in range(max_bisections):
-            h = 0.5 * (lo + hi)
-            pred = a + h * t
-
-            def aug(v, jacobian=True, pred=pred):
-                rr, Ju, Jl = fun(v[:n], v[n], jacobian)
-                G = np.concatenate([rr, [t @ (v - pred)]])
-                if not jacobian:
-                    return G, None
-                JG = np.empty((n + 1, n + 1))
-                JG[:n, :n], JG[:n, n], JG[n] = Ju, Jl, t
-                return G, JG
-
-            res = newton(aug, pred, 1e-10, 20)
-            if not res.success:
-                break
-            best = res.x
-            tv = _tangent(res.jacobian[:n, :n], res.jacobian[:n, n], t)
-            if np.sign(tv[-1]) == np.sign(t[-1]):
-                lo = h
-            else:
-                hi = h
-            if hi - lo < tol * width:
-                break
-        z = best[:n] * hb.scale
-        q = hbm.HBMResult(hb=hb, coefficients=z.reshape(hb.ndof, hb.nc), omega_bar=float(best[n]),
-                          success=True, status=0, message="fold")
-        st = q.stats()
-        rows.append({"omega_bar": float(best[n]), "index": i, "segment": segs[i],
-                     "bracket": abs(float(t[-1]) * (hi - lo)), "kind": "upper" if t[-1] > 0 else "lower",
-                     **{k: v for k, v in st.items() if k != "regime"}, "regime": st.get("regime", "")})
-    return pd.DataFrame(rows)
 
 
 def sheet_counts(sw: hbm.HBMSweep, grid: np.ndarray) -> np.ndarray:
@@ -136,9 +56,9 @@ def stability_changes(sw: hbm.HBMSweep) -> pd.DataFrame:
         if a.stable is None or b.stable is None or a.stable == b.stable:
             continue
         u = b if not b.stable else a
-        if u.floquet_exponents is None:
-            _stab(u)
-        s = u.floquet_exponents[int(np.argmax(u.floquet_exponents.real))]
+        if u.exponents is None:
+            hbm.stability(u)
+        s = u.exponents[int(np.argmax(u.exponents.real))]
         mu = np.exp(s * u.period)
         ang = abs(float(np.angle(mu)))
         kind = "fold" if ang < 0.1 else ("period doubling" if ang > math.pi - 0.1 else "Neimark-Sacker")
@@ -146,12 +66,6 @@ def stability_changes(sw: hbm.HBMSweep) -> pd.DataFrame:
                      "to": "unstable" if a.stable else "stable", "multiplier_abs": float(abs(mu)),
                      "multiplier_arg_rad": float(np.angle(mu)), "kind": kind})
     return pd.DataFrame(rows, columns=["omega_bar", "index", "to", "multiplier_abs", "multiplier_arg_rad", "kind"])
-
-
-def _stab(q: hbm.HBMResult) -> None:
-    s = q.hb.hill_exponents(q.coefficients.ravel(), q.omega_bar)
-    q.floquet_exponents = s
-    q.stable = _stability.stable_exponents(s, q.hb.Omega(q.omega_bar))
 
 
 def grazing_events(frame: pd.DataFrame, half_gap: float) -> pd.DataFrame:
@@ -216,10 +130,9 @@ def _evidence(q: hbm.HBMResult, with_ns: bool = False) -> dict[str, Any]:
            "switch_width_in_sample_spacings": width / spacing,
            "cond_jacobian": float(np.linalg.cond(J * hb.scale[None, :]))}
     if with_ns:
-        s = hb.hill_exponents(z, q.omega_bar)
         nsr = ns.steady_state(system, q.omega_bar)
         nst = nsr.stats() if nsr.success else {}
-        out.update(hill_stable=_stability.stable_exponents(s, hb.Omega(q.omega_bar)),
+        out.update(hill_stable=hbm.stability(dataclasses.replace(q)).stable,
                    ns_regime=nst.get("regime", "failed"), ns_d2min_mm=nst.get("delta2_min", np.nan) * 1e3,
                    hbm_d2min_mm=st["delta2_min"] * 1e3)
     return out
@@ -234,8 +147,8 @@ def natural_failures(params: DrivelineParams, harmonics: tuple[int, ...]) -> pd.
             if not sw.failures:
                 continue
             last = sw.points[-1]
-            rows.append({"model": key, "harmonics": N, "omega_bar_failed": sw.failures[0]["omega_bar"],
-                         "message": sw.failures[0]["message"], **_evidence(last)})
+            rows.append({"model": key, "harmonics": N, "omega_bar_failed": sw.failures[0].omega_bar,
+                         "message": sw.failures[0].message, **_evidence(last)})
     return pd.DataFrame(rows)
 
 
@@ -258,7 +171,7 @@ def reversal(sw: hbm.HBMSweep, every: int = 5) -> dict[str, Any]:
     its points), beside the median step of the outgoing path: distances far
     below the step mean that the path went back over itself.
     """
-    U = np.array([_u(q) for q in sw.points])
+    U = np.array([hbm.path_point(q) for q in sw.points])
     i = int(np.argmax(U[:, -1]))
     if i == len(U) - 1:
         return {"omega_bar_max": float(U[i, -1]), "index": i, "returning_points": 0,

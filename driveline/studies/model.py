@@ -6,9 +6,9 @@ import numpy as np
 import pandas as pd
 
 from ..claims import claims_frame, verdict
+from ..paper import Driveline
 from ..params import DrivelineParams
 from ..smoothing import ExactBacklash
-from ..assembly import Driveline
 from ._base import Study, paper_params
 
 __all__ = ["model_summary", "fig02_mesh_force"]

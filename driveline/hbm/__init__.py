@@ -1,0 +1,30 @@
+"""Multi-harmonic balance: the discretisation, one solution, sweeps.
+
+* :mod:`~driveline.hbm.discretisation`: :class:`HarmonicBalance`, the
+  operators, residual and Jacobians of a system's harmonic balance (AFT), and
+  Hill's matrix;
+* :mod:`~driveline.hbm.solution`: :func:`solve` at one frequency (a homotopy
+  in the excitation amplitude when the linear guess fails),
+  :class:`HBMResult`, :func:`stability` (Hill) of one solution;
+* :mod:`~driveline.hbm.sweeps`: :func:`sweep` (pseudo-arclength continuation
+  or natural stepping), :class:`HBMSweep`, the folds of a branch
+  (:func:`locate_folds`).
+"""
+
+from .discretisation import HarmonicBalance, coefficients_of_samples, default_n_time
+from .solution import RESULT_STATUS, HBMResult, solve, stability
+from .sweeps import (
+                     AUTO_N_TIME,
+                     SWEEP_STATUS,
+                     HBMSweep,
+                     SweepSettings,
+                     locate_folds,
+                     path_point,
+                     stability_along,
+                     sweep,
+                     tangents,
+)
+
+__all__ = ["HarmonicBalance", "HBMResult", "HBMSweep", "SweepSettings", "solve", "sweep", "stability",
+           "stability_along", "tangents", "locate_folds", "path_point", "default_n_time", "coefficients_of_samples",
+           "RESULT_STATUS", "SWEEP_STATUS", "AUTO_N_TIME"]

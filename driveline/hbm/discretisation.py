@@ -1,0 +1,373 @@
+"""The harmonic balance discretisation of a system: operators, residual, Jacobians, Hill's matrix.
+
+For any system of the protocol (:class:`driveline.system.MechanicalSystem`)
+the periodic response is sought as
+
+    x(t) = a_0 + sum_{k=1}^{N} a_k cos(k Omega t) + b_k sin(k Omega t),
+    Omega = omega / nu,  omega = omega_bar * omega_ref,
+
+with nu the sub-harmonic index (nu = 1: the excitation period). The unknowns
+are the real coefficients, stored per degree of freedom as
+``[a_0, a_1, b_1, ..., a_N, b_N]``. The linear part is exact in the frequency
+domain; the nonlinear force is evaluated at ``n_time`` equally spaced
+instants of one period and projected back (AFT), and so is its Jacobian, so
+the residual's derivatives with respect to the coefficients and to omega_bar
+are analytic (no finite differences inside the solver).
+
+Newton works in scaled unknowns (each DOF divided by the system's
+``x_scale``) with the residual divided by the norm of the forcing, so the
+convergence criterion ``residual <= tol`` is relative.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import scipy.linalg as sla
+from numpy.typing import NDArray
+
+from .. import _kernels, linear
+from .. import _validate as _v
+from ..system import MechanicalSystem
+
+__all__ = ["HarmonicBalance", "default_n_time", "coefficients_of_samples"]
+
+
+def default_n_time(harmonics: int) -> int:
+    """Default samples per period: the power of two >= 64 N (at least 256)."""
+    return max(256, 2 ** math.ceil(math.log2(64 * harmonics)))
+
+
+def check_harmonics(harmonics: Any) -> int:
+    """The number of harmonics N, validated (an integer >= 1)."""
+    return _v.integer("harmonics", harmonics, 1, hint="pass the number of harmonics, e.g. harmonics=6")
+
+
+def coefficients_of_samples(X: NDArray[np.float64], harmonics: int) -> NDArray[np.float64]:
+    """``[a_0, a_1, b_1, ..., a_N, b_N]`` of each row of ``X``, sampled uniformly over one period
+    (endpoint excluded): the truncated Fourier series in the harmonic balance's layout.
+
+    Parameters
+    ----------
+    X : ndarray, shape (rows, m)
+        Samples; ``m >= 2 harmonics + 1``.
+    harmonics : int
+        N.
+    """
+    X = np.atleast_2d(np.asarray(X, dtype=float))
+    N = check_harmonics(harmonics)
+    m = X.shape[1]
+    if m < 2 * N + 1:
+        _v.fail("X", f"at least 2N+1 = {2 * N + 1} samples per row", f"{m} samples")
+    F = np.fft.rfft(X, axis=1) / m
+    Z = np.empty((X.shape[0], 2 * N + 1))
+    Z[:, 0] = F[:, 0].real
+    Z[:, 1::2] = 2 * F[:, 1:N + 1].real
+    Z[:, 2::2] = -2 * F[:, 1:N + 1].imag
+    return Z
+
+
+class HarmonicBalance:
+    """The HBM discretisation of one system: operators, residual and Jacobians.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system (reduced driveline, oscillator, linear test system...).
+    harmonics : int
+        Number of harmonics N (>= 1).
+    nu : int
+        Sub-harmonic index (>= 1): harmonics of omega / nu.
+    n_time : int, optional
+        Time samples per period for the AFT: a power of two >= 2N + 1;
+        default :func:`default_n_time`.
+    """
+
+    def __init__(
+        self, system: MechanicalSystem, harmonics: int, nu: int = 1, n_time: int | None = None
+    ) -> None:
+        if not isinstance(system, MechanicalSystem):
+            _v.fail("system", "a system of the protocol (M, C, K, excitation, omega_ref, elements, "
+                    "outputs, ...)", type(system).__name__,
+                    "derive from driveline.system.System, e.g. dl.Driveline(p)")
+        N = check_harmonics(harmonics)
+        nu = _v.integer("nu", nu, 1, hint="pass nu=1 for period-1 responses, 2 for period-2, ...")
+        if n_time is None:
+            n_time = default_n_time(N)
+        n_time = _v.integer("n_time", n_time, 2 * N + 1, hint=f"pass at least 2N+1 = {2 * N + 1} samples")
+        if n_time & (n_time - 1):
+            _v.fail("n_time", "a power of two", n_time, f"e.g. n_time={2 ** math.ceil(math.log2(n_time))}")
+        self.system, self.N, self.nu, self.n_time = system, N, nu, n_time
+        self.ndof = system.ndof
+        self.nc = 2 * N + 1
+        self.size = self.ndof * self.nc
+        tau = 2 * np.pi * np.arange(n_time) / n_time
+        k = np.arange(1, N + 1)
+        E = np.empty((n_time, self.nc))
+        E[:, 0] = 1.0
+        E[:, 1::2] = np.cos(np.outer(tau, k))
+        E[:, 2::2] = np.sin(np.outer(tau, k))
+        self.E = E  # coefficients -> samples
+        P = E.T * (2.0 / n_time)
+        P[0] /= 2.0
+        self.P = P  # samples -> coefficients (exact for trig polynomials of order < n_time/2)
+        # derivative operator on the coefficients of one DOF, for Omega = 1
+        D = np.zeros((self.nc, self.nc))
+        for kk in k:
+            D[2 * kk - 1, 2 * kk] = kk
+            D[2 * kk, 2 * kk - 1] = -kk
+        self.D = D
+        self.D2 = D @ D
+        M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+        eye = np.eye(self.nc)
+        self._LK = np.kron(K, eye)
+        self._LC = np.kron(C, self.D)
+        self._LM = np.kron(M, self.D2)
+        # forcing: harmonic j of omega is harmonic j*nu of Omega
+        ex = system.excitation
+        F0 = np.zeros((self.ndof, self.nc))
+        F0[:, 0] = ex.mean
+        F1 = np.zeros((self.ndof, self.nc))
+        for j, amp in ex.harmonics.items():
+            kk = j * nu
+            if kk > N:
+                _v.fail("harmonics", f">= {kk} (the excitation has harmonic {j}, harmonic {kk} of "
+                        "omega/nu)", N)
+            F1[:, 2 * kk - 1] += amp.real
+            F1[:, 2 * kk] += -amp.imag
+        self.F_mean = F0.ravel()
+        self.F_harm = F1.ravel()
+        self.f_scale = float(np.linalg.norm(self.F_mean + self.F_harm)) or 1.0
+        xs = np.asarray(system.x_scale, dtype=float)
+        if xs.shape != (self.ndof,) or not np.all(xs > 0):
+            _v.fail("system.x_scale", f"{self.ndof} positive numbers", xs)
+        self.scale = np.repeat(xs, self.nc)
+        # the nonlinear elements: deflections w = D x, forces D^T k g(w)
+        self._Del = np.asarray(system.element_directions, dtype=float)
+        self._kel = np.asarray(system.element_stiffness, dtype=float)
+        self._kernels = [(int(k), np.ascontiguousarray(kp, dtype=float)) for k, kp in
+                         (e.law.kernel for e in system.elements)]
+        self._nl_dofs = tuple(system.nonlinear_dofs)
+        self._blocks = [(i, j) for i in self._nl_dofs for j in self._nl_dofs
+                        if np.any(self._Del[:, i] * self._Del[:, j])]
+        self._aft_tables()
+        # Hill's method: the constant parts of its quadratic eigenproblem
+        self._MinvI = np.kron(np.linalg.inv(M), eye)
+        self._CI = np.kron(C, eye)
+        self._MD = np.kron(M, self.D)
+
+    # -- the alternating frequency-time transforms, by FFT --------------------------
+    def _aft_tables(self) -> None:
+        """Tables for ``P diag(j) E`` (the Jacobian block of a force whose derivative at the
+        samples is j) from the cosine and sine sums ``C_m = mean(j cos(m tau))`` and
+        ``S_m = mean(j sin(m tau))``, m = -2N..2N: the block is ``C_{k-l} + C_{k+l}``
+        (row cos k, column cos l), ``S_{k+l} - S_{k-l}`` (cos k, sin l),
+        ``S_{k+l} + S_{k-l}`` (sin k, cos l), ``C_{k-l} - C_{k+l}`` (sin k, sin l),
+        ``C_l``, ``S_l`` in the mean row and ``2 C_k``, ``2 S_k`` in the mean column.
+        The sums are exact DFT sums for any m, so the block is exact even when
+        2N exceeds n_time / 2."""
+        nc, N = self.nc, self.N
+        tau = 2 * np.pi * np.arange(self.n_time) / self.n_time
+        m = np.arange(2 * N + 1)
+        # rows 0..2N: C_m; rows 2N+1..4N+1: S_m
+        self._CS = np.vstack([np.cos(np.outer(m, tau)), np.sin(np.outer(m, tau))]) / self.n_time
+
+        def C(mm: int) -> tuple[int, float]:
+            return abs(mm), 1.0
+
+        def S(mm: int) -> tuple[int, float]:
+            return 2 * N + 1 + abs(mm), (1.0 if mm >= 0 else -1.0)
+
+        def coefficient(r: int) -> tuple[str, int]:
+            return ("mean", 0) if r == 0 else (("cos", (r + 1) // 2) if r % 2 else ("sin", r // 2))
+
+        rows = np.zeros((4, nc, nc), dtype=int)
+        coefs = np.zeros((4, nc, nc))
+        for r in range(nc):
+            tr, k = coefficient(r)
+            for c in range(nc):
+                tc, q = coefficient(c)
+                if tr == "mean":
+                    entries = [(C(q), 1.0)] if tc != "sin" else [(S(q), 1.0)]
+                elif tc == "mean":
+                    entries = [(C(k), 2.0)] if tr == "cos" else [(S(k), 2.0)]
+                elif (tr, tc) == ("cos", "cos"):
+                    entries = [(C(k - q), 1.0), (C(k + q), 1.0)]
+                elif (tr, tc) == ("cos", "sin"):
+                    entries = [(S(k + q), 1.0), (S(k - q), -1.0)]
+                elif (tr, tc) == ("sin", "cos"):
+                    entries = [(S(k + q), 1.0), (S(k - q), 1.0)]
+                else:
+                    entries = [(C(k - q), 1.0), (C(k + q), -1.0)]
+                for t, ((row, sign), f) in enumerate(entries):
+                    rows[t, r, c], coefs[t, r, c] = row, sign * f
+        self._th = list(zip(coefs, rows))
+
+    #: above this size (nc * n_time) the FFT forms of synthesis and analysis beat the products
+    _FFT_TRANSFORM = 65536
+
+    def _synthesis(self, coef: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Samples at the n_time instants of the trigonometric polynomials in the rows of ``coef``."""
+        if self.nc * self.n_time <= self._FFT_TRANSFORM:
+            return coef @ self.E.T
+        nt, N = self.n_time, self.N
+        spec = np.zeros((coef.shape[0], nt // 2 + 1), dtype=complex)
+        spec[:, 0] = coef[:, 0] * nt
+        spec[:, 1:N + 1] = (coef[:, 1::2] - 1j * coef[:, 2::2]) * (0.5 * nt)
+        return np.fft.irfft(spec, n=nt, axis=1)
+
+    def _analysis(self, samples: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Coefficients ``[a_0, a_1, b_1, ...]`` of the rows of ``samples`` (``samples @ P.T``)."""
+        if self.nc * self.n_time <= self._FFT_TRANSFORM:
+            return samples @ self.P.T
+        spec = np.fft.rfft(samples, axis=1) / self.n_time
+        out = np.empty((samples.shape[0], self.nc))
+        out[:, 0] = spec[:, 0].real
+        out[:, 1::2] = 2.0 * spec[:, 1:self.N + 1].real
+        out[:, 2::2] = -2.0 * spec[:, 1:self.N + 1].imag
+        return out
+
+    def _product_block(self, j: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``P diag(j) E`` (nc x nc) from the 2(2N+1) cosine and sine sums of ``j``
+        (by one real FFT when n_time > 4N and the sizes are large, else by a product)."""
+        if self.n_time > 4 * self.N and self.nc * self.n_time > self._FFT_TRANSFORM:
+            F = np.fft.rfft(j)[: 2 * self.N + 1] / self.n_time
+            T = np.concatenate([F.real, -F.imag])
+        else:
+            T = self._CS @ j
+        (c1, r1), (c2, r2), (c3, r3), (c4, r4) = self._th
+        return c1 * T[r1] + c2 * T[r2] + c3 * T[r3] + c4 * T[r4]
+
+    # -- helpers ----------------------------------------------------------------
+    def omega(self, omega_bar: float) -> float:
+        """Excitation circular frequency [rad/s]."""
+        return omega_bar * self.system.omega_ref
+
+    def Omega(self, omega_bar: float) -> float:
+        """Fundamental of the expansion, omega / nu [rad/s]."""
+        return self.omega(omega_bar) / self.nu
+
+    def linear_operator(self, omega_bar: float) -> NDArray[np.float64]:
+        """The linear part L(Omega) = K + Omega C D + Omega^2 M D^2 (Kronecker form)."""
+        W = self.Omega(omega_bar)
+        return self._LK + W * self._LC + W * W * self._LM
+
+    def time_samples(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """x at the n_time AFT instants, shape (ndof, n_time), from coefficients z (physical)."""
+        return self._synthesis(z.reshape(self.ndof, self.nc))
+
+    def residual(
+        self, z: NDArray[np.float64], omega_bar: float, amp: float = 1.0, jacobian: bool = True
+    ) -> tuple[NDArray, NDArray | None, NDArray | None, NDArray | None]:
+        """Residual and its derivatives in physical units.
+
+        Parameters
+        ----------
+        z : ndarray, shape (ndof * (2N+1),)
+            Coefficients [DOF units].
+        omega_bar : float
+            Normalised excitation frequency.
+        amp : float
+            Factor on the harmonic part of the forcing (the mean is kept);
+            1 is the physical problem, 0 the static one (homotopy parameter).
+        jacobian : bool
+            Also return the derivatives.
+
+        Returns
+        -------
+        R : ndarray
+            ``L z + f_nl(z) - F_mean - amp F_harm`` [force units].
+        dR_dz : ndarray or None
+            Jacobian with respect to z.
+        dR_domega_bar : ndarray or None
+        dR_damp : ndarray or None
+        """
+        W = self.Omega(omega_bar)
+        Cz, Mz = self._LC @ z, self._LM @ z
+        R = self._LK @ z + W * Cz + (W * W) * Mz - self.F_mean - amp * self.F_harm
+        nc = self.nc
+        if self._kernels:
+            # element deflections at the samples, the laws there, projected back (AFT)
+            Wd = self._synthesis(self._Del @ z.reshape(self.ndof, nc))
+            g = np.empty_like(Wd)
+            dg = np.empty_like(Wd)
+            for e, (kind, kp) in enumerate(self._kernels):
+                _kernels._evaluate(kind, kp, Wd[e], g[e], dg[e])
+            fc = self._Del.T @ self._analysis(self._kel[:, None] * g)
+            for i in self._nl_dofs:
+                R[i * nc:(i + 1) * nc] += fc[i]
+        if not jacobian:
+            return R, None, None, None
+        J = self._LK + W * self._LC + (W * W) * self._LM
+        if self._kernels:
+            blocks = [self._product_block(self._kel[e] * dg[e]) for e in range(len(self._kernels))]
+            for i, j in self._blocks:
+                Jij = J[i * nc:(i + 1) * nc, j * nc:(j + 1) * nc]
+                for e, B in enumerate(blocks):
+                    f = self._Del[e, i] * self._Del[e, j]
+                    if f != 0.0:
+                        Jij += f * B
+        dW = self.system.omega_ref / self.nu
+        return R, J, (Cz + 2.0 * W * Mz) * dW, -self.F_harm
+
+    # -- scaled problem used by Newton and the continuation ---------------------
+    def scaled(self, omega_bar: float | None = None, amp: float | None = None):
+        """Residual in scaled unknowns ``u = z / scale`` and scaled residual ``R / f_scale``.
+
+        Returns a function ``f(u, lam) -> (r, dr/du, dr/dlam)``; ``lam`` is
+        omega_bar if ``omega_bar`` is None, else the amplitude factor.
+        """
+        s, fs = self.scale, self.f_scale
+
+        def fun(u: NDArray, lam: float, jacobian: bool = True):
+            w = lam if omega_bar is None else omega_bar
+            a = (1.0 if amp is None else amp) if omega_bar is None else lam
+            R, J, dw, da = self.residual(u * s, w, a, jacobian)
+            if not jacobian:
+                return R / fs, None, None
+            return R / fs, J * s[None, :] / fs, (dw if omega_bar is None else da) / fs
+
+        return fun
+
+    # -- initial guesses -----------------------------------------------------------
+    def linear_guess(self, omega_bar: float, amp: float = 1.0) -> NDArray[np.float64]:
+        """Coefficients of the linearised system (elements linearised at ``system.x_ref``).
+
+        See :func:`driveline.linear.periodic_response`; for the driveline the
+        reference state is the gear pressed on its driving flank.
+        """
+        return linear.periodic_response(self.system, omega_bar, self.N, self.nu, amp).ravel()
+
+    # -- stability (Hill's method) --------------------------------------------------
+    def hill_exponents(self, z: NDArray[np.float64], omega_bar: float) -> NDArray[np.complex128]:
+        """Floquet exponents by Hill's method [1/s]: the 2 ndof eigenvalues closest to the real axis.
+
+        The perturbation ``y = exp(s t) sum_k Y_k e^{i k Omega t}`` of the
+        periodic solution gives the quadratic eigenproblem
+        ``(J0 + s Delta1 + s^2 Delta2) Y = 0`` with J0 the HBM Jacobian,
+        Delta1 = C (x) I + 2 Omega M (x) D and Delta2 = M (x) I.
+        """
+        _, J0, _, _ = self.residual(z, omega_bar)
+        W = self.Omega(omega_bar)
+        D1 = self._CI + 2.0 * W * self._MD
+        n = self.size
+        # first-order form in [Y, sY]: the mass M (x) I is invertible, so a
+        # standard eigenproblem of size 2n
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -self._MinvI @ J0
+        A[n:, n:] = -self._MinvI @ D1
+        s = sla.eigvals(A, overwrite_a=True, check_finite=False)
+        order = np.argsort(np.abs(s.imag))
+        return s[order[: 2 * self.ndof]]
+
+    # -- results ---------------------------------------------------------------------
+    def evaluate(self, z: NDArray[np.float64], t: NDArray[np.float64], omega_bar: float) -> NDArray:
+        """x(t) [DOF units] at times t [s] from coefficients z; shape (ndof, t.size)."""
+        W = self.Omega(omega_bar)
+        k = np.arange(1, self.N + 1)
+        ph = np.outer(k, W * np.asarray(t, dtype=float))
+        Z = z.reshape(self.ndof, self.nc)
+        return Z[:, :1] + Z[:, 1::2] @ np.cos(ph) + Z[:, 2::2] @ np.sin(ph)

@@ -1,0 +1,145 @@
+"""The book's figure style and what every drawing shares.
+
+Plotting never computes: every drawing takes a :class:`driveline.studies.Study`
+(or its frames) and draws. Displacements are shown in mm and forces in N, as
+in the paper; the data stay in SI.
+
+Every figure is drawn for the page: a drawing is decorated with
+:func:`for_the_page`, which fits a figure wider than :data:`PAGE_WIDTH` to it
+(its fonts keep their size, so they read at the page's scale instead of
+shrinking with the image); in a notebook figures are shown as 2x PNGs, crisp
+on a high-resolution screen. The browser test checks each figure's rendered
+width against the book's content width.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ..tables import table
+
+__all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "use_book_style", "fit_page", "for_the_page",
+           "show_claims", "sweep_lines", "band_lines"]
+
+MM = 1e3  # m -> mm
+
+#: the width of the book's content column [in] at the figures' dpi (676 px at 110 dpi, less a margin)
+PAGE_WIDTH = 6.0
+
+DPI = 110
+
+COLORS = {"I": "tab:blue", "II": "black", "III": "tab:red", "exact": "0.6"}
+
+STYLES = {"I": ":", "II": "--", "III": "-."}
+
+def use_book_style() -> None:
+    """Matplotlib settings shared by every figure of the book."""
+    plt.rcParams.update(
+        {
+            "figure.dpi": DPI,
+            "savefig.dpi": 150,
+            "font.size": 10,
+            "axes.grid": True,
+            "grid.alpha": 0.3,
+            "axes.spines.top": False,
+            "axes.spines.right": False,
+            "legend.frameon": False,
+            "lines.linewidth": 1.6,
+            "legend.fontsize": 8.5,
+            "axes.titlesize": 10,
+        }
+    )
+    try:  # in a notebook: 2x PNGs (crisp, displayed at the figure's size)
+        from IPython import get_ipython
+        from matplotlib_inline.backend_inline import set_matplotlib_formats
+
+        if get_ipython() is not None:
+            set_matplotlib_formats("retina")
+    except ImportError:  # pragma: no cover - no IPython: nothing to display to
+        pass
+
+def fit_page(fig: Figure, width: float = PAGE_WIDTH) -> Figure:
+    """Fit a figure wider than ``width`` [in] to it; its fonts keep their size.
+
+    The height shrinks by the fourth root of the width's factor (and not
+    below 2.8 in), so panels keep room for their labels; the layout is redone.
+    """
+    w, h = fig.get_size_inches()
+    if w > width * 1.001:
+        s = width / w
+        fig.set_size_inches(width, max(h * s ** 0.25, min(h, 2.8)))
+        _fit_titles(fig)
+        _relayout(fig)
+    # the saved image is the tight box of everything drawn (a legend outside the axes widens it)
+    for _ in range(3):
+        tight = fig.get_tightbbox(fig.canvas.get_renderer()).width
+        if tight <= width * 1.001:
+            break
+        w, h = fig.get_size_inches()
+        fig.set_size_inches(w - (tight - width) - 0.02, h)
+        _relayout(fig)
+    return fig
+
+def _relayout(fig: Figure) -> None:
+    if not isinstance(fig.get_layout_engine(), matplotlib.layout_engine.ConstrainedLayoutEngine):
+        fig.tight_layout()
+
+def _fit_titles(fig: Figure, smallest: float = 7.5) -> None:
+    """Axes titles wider than their axes: a smaller font (down to ``smallest`` pt), then two lines."""
+    renderer = fig.canvas.get_renderer()
+    for ax in fig.axes:
+        room = ax.get_window_extent(renderer).width * 1.04
+        for t in (ax.title, ax._left_title, ax._right_title):
+            text = t.get_text()
+            if not text:
+                continue
+            while t.get_window_extent(renderer).width > room and t.get_fontsize() > smallest:
+                t.set_fontsize(t.get_fontsize() - 0.5)
+            if t.get_window_extent(renderer).width > room and "$" not in text and " " in text:
+                cut = text.rfind(" ", 0, len(text) // 2 + 8)
+                cut = cut if cut > 0 else text.find(" ")
+                t.set_text(text[:cut] + "\n" + text[cut + 1:])
+
+def for_the_page(fn):
+    """Decorate a drawing function: its figure fitted to the page (:func:`fit_page`)."""
+    @functools.wraps(fn)
+    def wrapper(*args, **kwargs):
+        return fit_page(fn(*args, **kwargs))
+    return wrapper
+
+def show_claims(claims: pd.DataFrame):
+    """The "paper vs this book" table, with the status coloured."""
+    colours = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
+               "confirmed": "#d4edda", "refuted": "#f8d7da"}
+    cols = ["where", "statement", "paper", "ours", "tolerance", "status", "note"]
+    t = claims[cols].astype(str).replace({"nan": "", "None": ""})
+    return table(t, colours={"status": colours}, max_columns=len(cols))
+
+def sweep_lines(ax, df: pd.DataFrame, col: str, color, ls, label=None, scale=MM) -> None:
+    """One sweep column against omega_bar; unstable stretches thin and dotted, gaps left open."""
+    w = df["omega_bar"].to_numpy()
+    y = df[col].to_numpy() * scale
+    stable = df["stable"].astype("boolean").fillna(True).to_numpy(dtype=bool)
+    # break the line where the sweep skipped a stretch (restart after a failure)
+    gap = np.concatenate([[False], np.diff(df["segment"].to_numpy()) != 0])
+    seg_id = np.cumsum(gap | np.concatenate([[False], stable[1:] != stable[:-1]]))
+    first = True
+    for sid in np.unique(seg_id):
+        m = seg_id == sid
+        idx = np.nonzero(m)[0]
+        if idx[0] > 0 and not gap[idx[0]]:
+            idx = np.concatenate([[idx[0] - 1], idx])  # join to the previous segment
+        st = stable[idx[-1]]
+        ax.plot(w[idx], y[idx], color=color, ls=ls if st else ":", lw=1.6 if st else 0.9,
+                label=label if first else None)
+        first = False
+
+def band_lines(ax, b_m: float) -> None:
+    for yv in (0.5 * b_m * MM, -0.5 * b_m * MM):
+        ax.axhline(yv, color="0.5", lw=0.8, ls="-", alpha=0.6)

@@ -1,0 +1,153 @@
+"""The figures beyond the paper: the exact solution, the convergence of the smoothings, their cost."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ..studies import Study
+from ._style import (
+    COLORS,
+    MM,
+    STYLES,
+    band_lines,
+    for_the_page,
+    use_book_style,
+)
+
+__all__ = ['exact_reference', 'smoothing_convergence', 'smoothing_effect']
+
+
+def _slope_label(ax, x, y, order, color):
+    ok = np.isfinite(y) & (y > 0)
+    if ok.sum() >= 2:
+        i = np.nonzero(ok)[0][len(np.nonzero(ok)[0]) // 2]
+        ax.annotate(f"order {order:.2f}", (x[i], y[i]), textcoords="offset points", xytext=(6, -12),
+                    fontsize=7, color=color)
+
+
+@for_the_page
+def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figure:
+    """The exact backlash swept up (line) and down (markers): delta2 and F_gu extremes against omega_bar;
+    ``smoothed``, a sweep table, is drawn beneath it (broad grey) when given."""
+    use_book_style()
+    df = study.frames["sweep"]
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
+    for ax, cols, scale, unit in ((a, ("delta2_max", "delta2_mean", "delta2_min"), MM, "mm"),
+                                  (bx, ("force_max", "force_min"), 1.0, "N")):
+        if smoothed is not None:
+            for j, col in enumerate(cols):
+                ax.plot(smoothed["omega_bar"], smoothed[col] * scale, color="0.75", lw=4, alpha=0.7,
+                        label=smoothed["case"].iloc[0] if j == 0 else None)
+        up, down = df[df["direction"] == "up"], df[df["direction"] == "down"]
+        for j, col in enumerate(cols):
+            ax.plot(up["omega_bar"], up[col] * scale, color="tab:purple", label="exact, up" if j == 0 else None)
+            ax.plot(down["omega_bar"], down[col] * scale, "x", ms=3.5, color="tab:orange",
+                    label="exact, down" if j == 0 else None)
+        ax.set_xlabel(r"$\bar\omega$")
+        ax.set_ylabel(("$\\delta_2$ max, mean, min" if unit == "mm" else "$F_{gu}$ max, min") + f" [{unit}]")
+        ax.legend(fontsize=8, loc="lower left" if unit == "mm" else "upper left")
+    band_lines(a, study.settings["b_m"])
+    a.set_title("(a) relative displacement of the unloaded gears", fontsize=10)
+    bx.set_title("(b) mesh force", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+@for_the_page
+def smoothing_convergence(study: Study) -> Figure:
+    """(a) Model III's NS error against eps2, (b) Models I, II's against 1/sigma_g, log-log, with the
+    observed orders; (c) the HBM of the exact law against N, with the best an N-term series can do."""
+    use_book_style()
+    ns, orders, hb = study.frames["ns"], study.frames["orders"], study.frames["hbm_exact"]
+    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.3))
+    marks = {w: m for w, m in zip(sorted(ns["omega_bar"].unique()), ("o", "s", "^", "v"))}
+    for ax, models, xl in ((axes[0], ("III",), r"$\varepsilon_2$ [mm]"),
+                           (axes[1], ("I", "II"), r"$1/\sigma_g$ [mm]")):
+        for m in models:
+            for w, mk in marks.items():
+                d = ns[(ns["model"] == m) & (ns["omega_bar"] == w)].sort_values("value")
+                x = (d["value"] if m == "III" else 1.0 / d["value"]).to_numpy() * MM
+                y = d["err_delta2_min"].to_numpy()
+                ax.loglog(x, y, marker=mk, ms=4, color=COLORS[m], ls=STYLES[m],
+                          label=f"Model {m}, $\\bar\\omega$ = {w:g}")
+                o = orders[(orders["model"] == m) & (orders["omega_bar"] == w)]["order_delta2_min"]
+                if len(o):
+                    _slope_label(ax, x, y, float(o.iloc[0]), COLORS[m])
+        ax.set_xlabel(xl)
+        ax.set_ylabel(r"$|\delta_{2,\min} - \delta_{2,\min}^{exact}|$ / (b/2)")
+        ax.legend(fontsize=7)
+    axes[0].set_title("(a) NS of Model III as $\\varepsilon_2 \\to 0$", fontsize=10)
+    axes[1].set_title("(b) NS of Models I, II as $\\sigma_g \\to \\infty$", fontsize=10)
+    c = axes[2]
+    ok = hb[hb["success"]]
+    c.loglog(ok["harmonics"], ok["rms_delta2_rel"], "o-", color="tab:blue", label="HBM of the exact law")
+    c.loglog(hb["harmonics"], hb["rms_truncation_delta2_rel"], "--", color="0.5",
+             label="the exact orbit's own N-term series")
+    bad = hb[~hb["success"]]
+    if len(bad):
+        floor = float(np.nanmin(hb["rms_truncation_delta2_rel"])) * 0.5
+        c.loglog(bad["harmonics"], np.full(len(bad), floor), "x", color="tab:red", ms=7,
+                 label="no convergence")
+    c.axvline(study.settings["contact_harmonic"], color="0.6", lw=0.8)
+    c.annotate("contact mode", (study.settings["contact_harmonic"], c.get_ylim()[1]), fontsize=7,
+               rotation=90, va="top", ha="right", color="0.4")
+    c.set_xlabel("harmonics N")
+    c.set_ylabel(r"RMS of $\delta_2(t) - \delta_2^{exact}(t)$ / (b/2)")
+    c.set_title(f"(c) HBM, no smoothing, $\\bar\\omega$ = {study.settings['hbm_omega_bar']:g}", fontsize=10)
+    c.legend(fontsize=7)
+    fig.tight_layout()
+    return fig
+
+
+@for_the_page
+def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: float = 0.01) -> Figure:
+    """(a) Accuracy against cost: the largest error of the delta2 and F_gu peaks of every setting and
+    method against its sweep's time (``timing``, this run's), the cheapest within ``limit`` of the
+    peaks and the band edges ringed; (b) the error along omega_bar for Model III at the paper's eps2."""
+    use_book_style()
+    acc, prof = study.frames["accuracy"], study.frames["profiles"]
+    tim = timing if timing is not None else study.frames.get("timing")
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1.15, 1]})
+    d = acc.merge(tim, on=["model", "setting", "value", "method"]) if tim is not None else acc.assign(seconds=np.nan)
+    mk = {"NS": "s"}
+    for r in d.itertuples():
+        m = mk.get(r.method, {"HBM N=6": "o", "HBM N=8": "^", "HBM N=10": "v", "HBM N=12": "D"}.get(r.method, "o"))
+        a.loglog(r.seconds, max(r.err_peaks, 1e-7), m, color=COLORS[r.model], ms=5,
+                 mfc=COLORS[r.model] if r.sweep_ok else "none", alpha=0.85)
+    for lab, m in (("NS", "s"), ("HBM N=6", "o"), ("HBM N=8", "^"), ("HBM N=10", "v"), ("HBM N=12", "D")):
+        a.plot([], [], m, color="0.3", label=lab)
+    for k in ("I", "II", "III"):
+        a.plot([], [], "o", color=COLORS[k], label=f"Model {k}")
+    a.plot([], [], "o", mfc="none", color="0.3", label="sweep incomplete")
+    a.axhline(limit, color="tab:green", lw=1)
+    good = d[(d["err_peaks"] <= limit) & (d["err_band_edges"] <= limit)]
+    if len(good) and good["seconds"].notna().any():
+        g = good.loc[good["seconds"].idxmin()]
+        a.plot(g["seconds"], g["err_peaks"], "o", ms=14, mfc="none", color="tab:green")
+        a.annotate(f"cheapest within {limit:.0%}: {g['method']}, Model {g['model']} "
+                   f"({g['setting']} {g['value']:g})", (g["seconds"], g["err_peaks"]),
+                   textcoords="offset points", xytext=(-10, -22), fontsize=7, ha="center", color="tab:green")
+    a.set_xlabel("time of the sweep [s] (this machine, this run)")
+    a.set_ylabel(r"largest error of the $\delta_2$, $F_{gu}$ peaks (relative)")
+    a.set_title("(a) accuracy against cost, against the exact solution", fontsize=10)
+    a.legend(fontsize=7, ncol=2, loc="lower left")
+    p = prof[(prof["model"] == "III") & (prof["setting"] == "eps2") & np.isclose(prof["value"], 1e-8)]
+    styles = {"NS": ("tab:red", "-"), "HBM N=6": ("tab:blue", "-"), "HBM N=12": ("tab:blue", "--")}
+    floor = 1e-6  # errors below it (outside the impact band every method is near exact) drawn on it
+    for meth, (col, ls) in styles.items():
+        q = p[p["method"] == meth]
+        bx.semilogy(q["omega_bar"], q["err_delta2_min"].clip(lower=floor), color=col, ls=ls,
+                    label=f"{meth}: $\\delta_{{2,\\min}}$")
+        bx.semilogy(q["omega_bar"], q["err_force_max"].clip(lower=floor), color=col, ls=ls, lw=0.8, alpha=0.5,
+                    label=f"{meth}: $F_{{gu,\\max}}$")
+    bx.axhline(limit, color="tab:green", lw=1)
+    bx.set_xlabel(r"$\bar\omega$")
+    bx.set_ylabel("error against the exact solution (relative)")
+    bx.set_ylim(floor * 0.7, 3)
+    bx.set_title(r"(b) Model III at the paper's $\varepsilon_2$ = 1e-5 mm", fontsize=10)
+    bx.legend(fontsize=7, ncol=1, loc="center right")
+    fig.tight_layout()
+    return fig

@@ -1,0 +1,75 @@
+"""The rattle map figure (of a map table, from the book or the command line)."""
+
+from __future__ import annotations
+
+import matplotlib
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from ._style import (
+    for_the_page,
+    use_book_style,
+)
+
+__all__ = ['rattle_map']
+
+
+REGIME_COLORS = {"no-impact": "#dfe7ee", "single-sided": "#f4a259", "double-sided": "#c0392b"}
+
+
+@for_the_page
+def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
+               points: list[tuple[float, float, str]] | None = None, title: str = "") -> Figure:
+    """A rattle map: the impact regime of every grid point (colours) and the rattle index (contours, W);
+    one panel per value of the third axis when the map varies both the amplitude and the mean torque.
+
+    ``points``: (x, y, label) markers such as the paper's operating points.
+    """
+    use_book_style()
+    amp = next(c for c in frame.columns if c.startswith("amplitude_"))
+    mean = next(c for c in frame.columns if c.startswith("mean_"))
+    if y is None:
+        y = amp if frame[amp].nunique() > 1 else mean
+    other = mean if y == amp else amp
+    panels = sorted(frame[other].unique())[:4]
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.2 * len(panels), 4.6), squeeze=False)
+    for ax, val in zip(axes[0], panels):
+        d = frame[frame[other] == val]
+        xs, ys = np.sort(d[x].unique()), np.sort(d[y].unique())
+        code = {k: i for i, k in enumerate(REGIME_COLORS)}
+        Z = np.full((len(ys), len(xs)), np.nan)
+        RI = np.full((len(ys), len(xs)), np.nan)
+        for r in d.itertuples():
+            i, j = np.searchsorted(ys, getattr(r, y)), np.searchsorted(xs, getattr(r, x))
+            if r.success and r.regime in code:
+                Z[i, j] = code[r.regime]
+                RI[i, j] = r.rattle_index_W
+        cmap = matplotlib.colors.ListedColormap(list(REGIME_COLORS.values()))
+        ax.pcolormesh(xs, ys, Z, cmap=cmap, vmin=-0.5, vmax=len(REGIME_COLORS) - 0.5, shading="nearest")
+        bad = d[~d["success"].astype(bool)]
+        if len(bad):
+            ax.plot(bad[x], bad[y], "kx", ms=5, label="no steady state")
+        pos = RI[np.isfinite(RI) & (RI > 0)]
+        if pos.size and len(xs) > 1 and len(ys) > 1:
+            # three decades below the largest: lower levels only trace the edge of the impact region
+            top = np.floor(np.log10(pos.max()))
+            levels = 10.0 ** np.arange(max(top - 2, np.floor(np.log10(pos.min()))), top + 1)
+            cs = ax.contour(xs, ys, np.where(np.isfinite(RI), RI, 0.0), levels=levels, colors="k", linewidths=0.7)
+            ax.clabel(cs, fmt=lambda v: f"{v:g} W", fontsize=7)
+        for px, py, lab in points or []:
+            ax.plot(px, py, "o", mfc="white", mec="k", ms=7)
+            ax.annotate(lab, (px, py), textcoords="offset points", xytext=(6, 6), fontsize=8)
+        for k, c in REGIME_COLORS.items():
+            ax.plot([], [], "s", color=c, ms=9, label=k)
+        ax.set_xlabel({"omega_bar": r"$\bar\omega$", "speed_rpm": "engine speed [rpm]",
+                       "frequency_Hz": "excitation frequency [Hz]"}.get(x, x))
+        what, unit = y.split("_", 1)
+        ax.set_ylabel({"amplitude": "torque amplitude", "mean": "mean torque"}.get(what, what)
+                      + f" [{unit.replace('_', ' ')}]")
+        ax.set_title(title + (f" ({other.split('_')[0]} {val:g})" if len(panels) > 1 else ""), fontsize=10)
+        ax.grid(False)
+        ax.legend(fontsize=7, loc="lower right", framealpha=0.85, frameon=True)
+    fig.tight_layout()
+    return fig

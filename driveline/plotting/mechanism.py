@@ -1,0 +1,73 @@
+"""The figure of the chapter on why the harmonic balance fails."""
+
+from __future__ import annotations
+
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..studies import Study
+from ._style import (
+    MM,
+    band_lines,
+    for_the_page,
+    sweep_lines,
+    use_book_style,
+)
+
+__all__ = ['why_hbm_fails']
+
+
+@for_the_page
+def why_hbm_fails(study: Study) -> Figure:
+    """The branch of Model III with its folds and grazing events (N as in the study), and delta2(t) at a fold."""
+    use_book_style()
+    df, folds, graz = study.frames["sweep"], study.frames["folds"], study.frames["grazing"]
+    fails = study.frames["failures"]
+    Ns = study.settings["figure_harmonics"]
+    fig = plt.figure(figsize=(10, 3.3 * (len(Ns) + 1)))
+    gs = fig.add_gridspec(len(Ns) + 1, 2)
+    axes = [fig.add_subplot(gs[i, :]) for i in range(len(Ns))]
+    for ax, N in zip(axes, Ns):
+        d = df[df["harmonics"] == N]
+        sweep_lines(ax, d, "delta2_min", "tab:blue", "-", label=r"$\delta_{2,\min}$ (HBM branch)")
+        f = folds[folds["harmonics"] == N]
+        ax.plot(f["omega_bar"], f["delta2_min"] * MM, "k|", ms=14, mew=1.5, label="folds")
+        g = graz[graz["harmonics"] == N]
+        for w in g["omega_bar"]:
+            ax.axvline(w, color="tab:orange", lw=0.8, alpha=0.8)
+        for r in fails[fails["harmonics"] == N].itertuples():
+            ax.axvline(r.omega_bar_failed, color="tab:red", ls="--", lw=1.2)
+        ax.plot([], [], color="tab:orange", lw=0.8, label="grazing events")
+        ax.plot([], [], color="tab:red", ls="--", label="natural stepping stops")
+        band_lines(ax, study.settings["b_m"])
+        ax.set_xlim(0.7, 1.25)
+        ax.set_ylabel(r"$\delta_{2,\min}$ [mm]")
+        ax.set_title(f"N = {N}", fontsize=10)
+        ax.legend(fontsize=7, loc="lower left")
+    axes[-1].set_xlabel(r"$\bar\omega$")
+    at = study.frames["at_fold"]
+    if len(at):
+        full, zoom = fig.add_subplot(gs[-1, 0]), fig.add_subplot(gs[-1, 1])
+        t = at["t_s"].to_numpy() * 1e3
+        d2 = at["delta2_m"].to_numpy()
+        h, B1, B2 = 0.5 * study.settings["b_m"], study.settings["B1_m"], study.settings["B2_m"]
+        full.plot(t, d2 * MM, color="tab:blue")
+        for sgn in (1, -1):
+            full.axhline(sgn * h * MM, color="0.4", lw=0.8)
+        full.set_title(rf"(a) $\delta_2(t)$ at the fold $\bar\omega$ = {at['omega_bar'].iloc[0]:.5f}, "
+                       f"N = {Ns[0]}", fontsize=10)
+        full.set_xlabel("t [ms]")
+        full.set_ylabel(r"$\delta_2$ [mm]")
+        # the back-flank contact, in micrometres from -b/2, against the smoothing zone [-B2, -B1]
+        near = np.abs(d2 + h) < 3 * (B2 - B1)
+        zoom.plot(t[near], (d2[near] + h) * 1e6, ".", ms=2, color="tab:blue")
+        for y, lab, ls in ((h - B1, "$-B_1$", ":"), (0.0, "$-b/2$", "-"), (h - B2, "$-B_2$", "--")):
+            zoom.axhline(y * 1e6, color="0.3", lw=0.9, ls=ls)
+            zoom.annotate(lab, (t[near].max() if near.any() else 0, y * 1e6), xytext=(3, 0),
+                          textcoords="offset points", fontsize=8, va="center")
+        zoom.set_title(r"(b) on the back flank: $\delta_2 + b/2$ against the smoothing zone", fontsize=10)
+        zoom.set_xlabel("t [ms]")
+        zoom.set_ylabel(r"$\delta_2 + b/2$ [$\mu$m]")
+    fig.tight_layout()
+    return fig
