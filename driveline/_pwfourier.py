@@ -362,16 +362,31 @@ def crossings(coef: ArrayLike, breaks: ArrayLike, grid: int | None = None
 
 
 # -- the sums of a piecewise-constant function and the product block -------------------------------------
+@njit(cache=True)
+def _jump_terms(tau, jumps, out):  # pragma: no cover - compiled
+    """Adds ``-sum_c jumps[c] sin(m tau_c)`` to ``out[0, m]`` and ``sum_c jumps[c] (cos(m tau_c) - 1)`` to
+    ``out[1, m]``, m >= 1 (rotation recurrence, restarted every _RESYNC orders)."""
+    m_max = out.shape[1] - 1
+    for c in range(tau.size):
+        c1, s1 = math.cos(tau[c]), math.sin(tau[c])
+        cm, sm = 1.0, 0.0
+        for m in range(1, m_max + 1):
+            if (m - 1) % _RESYNC == 0:
+                cm, sm = math.cos(m * tau[c]), math.sin(m * tau[c])
+            else:
+                cm, sm = cm * c1 - sm * s1, sm * c1 + cm * s1
+            for q in range(jumps.shape[1]):
+                out[0, m, q] -= jumps[c, q] * sm
+                out[1, m, q] += jumps[c, q] * (cm - 1.0)
+
+
 def _sums(tau: NDArray, jumps: NDArray, level: NDArray, m_max: int) -> NDArray[np.float64]:
     """``(2, m_max+1, p)``: C_m, S_m of p piecewise-constant functions (columns of ``jumps``)."""
     out = np.zeros((2, m_max + 1, jumps.shape[1]))
     out[0, 0] = level + (TWO_PI - tau) @ jumps / TWO_PI
     if tau.size and m_max:
-        m = np.arange(1, m_max + 1, dtype=float)
-        ph = np.multiply.outer(m, tau)
-        w = 1.0 / (TWO_PI * m)[:, None]
-        out[0, 1:] = -(np.sin(ph) @ jumps) * w
-        out[1, 1:] = ((np.cos(ph) - 1.0) @ jumps) * w
+        _jump_terms(np.ascontiguousarray(tau, dtype=float), np.ascontiguousarray(jumps, dtype=float), out)
+        out[:, 1:] /= (TWO_PI * np.arange(1, m_max + 1))[None, :, None]
     return out
 
 
