@@ -40,10 +40,10 @@ to the nearest breakpoint on either side relative to the RMS amplitude of w (see
 :class:`PiecewiseProjection`).
 
 Limitations: a cell of the grid (width ``2 pi / M <= pi / (8 N)``) is assumed to hold at most two
-extrema of w, and, when it holds two, w'' to change sign once between them; a third extremum in one
-cell (a contact of w' with zero of order three or more) is not resolved. Exact double roots
-(tangency) give no crossing or two that coincide and cancel, depending on the rounding of the
-extremum's value; either way ``grazing`` is set and the force is right.
+extrema of w and, when it holds two, w'' to change sign once between them (a contact of w' with 0 of
+order three or more inside one cell is not resolved). An exact tangency (a double root of
+``w - beta``) gives no crossing, or two at the same instant that cancel, depending on the rounding of
+the extremum's value; either way ``grazing`` is set and the force is right.
 """
 
 from __future__ import annotations
