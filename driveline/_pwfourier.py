@@ -436,9 +436,9 @@ def _block_tables(n_rows: int, n_cols: int, length: int) -> tuple[NDArray, NDArr
     (sin k, cos l) = S_{k+l} + S_{k-l}, (sin k, sin l) = C_{k-l} - C_{k+l}, C_{-m} = C_m, S_{-m} = -S_m."""
     r = np.arange(2 * n_rows + 1)[:, None]
     q = np.arange(2 * n_cols + 1)[None, :]
-    k, l = (r + 1) // 2, (q + 1) // 2
+    k, kq = (r + 1) // 2, (q + 1) // 2
     rsin, csin = (r % 2 == 0) & (r > 0), (q % 2 == 0) & (q > 0)
-    d, s = k - l, k + l
+    d, s = k - kq, k + kq
     same = rsin == csin
     i1 = np.where(same, np.abs(d), length + np.abs(d))
     f1 = np.where(same, 1.0, np.sign(d) * np.where(rsin, 1.0, -1.0))
@@ -593,6 +593,12 @@ def project(coef: ArrayLike, breaks: ArrayLike, slopes: ArrayLike, offsets: Arra
     b, s, o = _law(breaks, slopes, offsets)
     n_o = N if n_out is None else _v.integer("n_out", n_out, 0)
     tol = _v.real("graze_tol", graze_tol, nonnegative=True)
+    return _project(c, N, b, s, o, n_o, tol)
+
+
+def _project(c: NDArray[np.float64], N: int, b: NDArray[np.float64], s: NDArray[np.float64],
+             o: NDArray[np.float64], n_o: int, tol: float) -> PiecewiseProjection:
+    """:func:`project` of checked arguments (the harmonic balance checks its laws once)."""
     found = _find(c, N, b, grid_size(N))
     # the stiffness and the offset along w: those of the piece of w(0), then a jump at every crossing
     p0 = int(np.count_nonzero(found.w0 > b))

@@ -23,7 +23,7 @@ from numpy.typing import NDArray
 from . import _validate as _v
 from ._newton import newton
 
-__all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "correct", "locate_fold", "MESSAGES", "END",
+__all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_fold", "MESSAGES", "END",
            "STEP_MIN", "MAX_STEPS", "TURNED_BACK"]
 
 #: ContinuationPath.status values
@@ -110,6 +110,18 @@ def tangent(Ju: NDArray, Jl: NDArray, prev: NDArray) -> NDArray:
         t = np.linalg.lstsq(A, rhs, rcond=None)[0]
     t /= np.linalg.norm(t)
     return t if t @ prev >= 0 else -t
+
+
+def orientation(Ju: NDArray, Jl: NDArray, t: NDArray) -> float:
+    """The sign of ``det [[dr/du, dr/dlam], [t]]``: constant along a regular branch for a tangent that
+    keeps its direction of travel, folds included (where ``t``'s lam component changes sign)."""
+    n = Ju.shape[0]
+    A = np.empty((n + 1, n + 1))
+    A[:n, :n] = Ju
+    A[:n, n] = Jl
+    A[n] = t
+    sign, _ = np.linalg.slogdet(A)
+    return float(sign)
 
 
 def correct(fun: Fun, pred: NDArray, t: NDArray, tol: float = 1e-10, max_iter: int = 12,
@@ -219,6 +231,7 @@ def pseudo_arclength(
     min_cos: float = 0.7,
     progress: Callable[[float], None] | None = None,
     max_halvings: int = 30,
+    step_limit: Callable[[NDArray, float], float] | None = None,
 ) -> ContinuationPath:
     """Follow the solution branch of ``fun(u, lam) = 0`` from ``(u0, lam0)`` across ``span``.
 
@@ -252,6 +265,11 @@ def pseudo_arclength(
         Called with lam after every accepted point.
     max_halvings : int
         Halvings of the corrector's line search before the step is rejected.
+    step_limit : callable, optional
+        ``step_limit(u, lam)`` at every accepted point: the largest next step
+        (at least ``h_min``), for a residual that is smooth only up to known
+        events ahead (the harmonic balance of a piecewise-linear law limits the
+        step to a fraction of the distance to the next grazing).
     """
     lo, hi = span
     direction = 1.0 if hi > lo else -1.0
@@ -265,6 +283,10 @@ def pseudo_arclength(
     prev = np.zeros(n + 1)
     prev[n] = direction
     t = tangent(Ju, Jl, prev)
+    # the direction of travel: the sign of the bordered determinant, kept along the branch (the
+    # tangent's agreement with the previous one alone reverses the path at a turn sharper than a
+    # right angle within one step, as at the grazings of a piecewise-linear law)
+    orient = orientation(Ju, Jl, t)
     path.u.append(u.copy())
     path.lam.append(lam)
     path.iters.append(0)
@@ -281,6 +303,9 @@ def pseudo_arclength(
             # the corrector's last Jacobian is the one at the accepted point
             JG = res.jacobian
             t_new = tangent(JG[:n, :n], JG[:n, n], t)
+            o_new = orientation(JG[:n, :n], JG[:n, n], t_new)
+            if orient != 0.0 and o_new != 0.0 and o_new != orient:
+                t_new = -t_new
             if t_new @ t < min_cos and h > h_min:
                 # a sharp turn: retry shorter, down to h_min, where a genuine
                 # corner of the branch (the AFT residual is only piecewise
@@ -339,6 +364,8 @@ def pseudo_arclength(
             progress(lam)
         factor = math.sqrt(target_iter / max(res.iterations, 1))
         h = float(np.clip(h * np.clip(factor, 0.5, 2.0), h_min, h_max))
+        if step_limit is not None:
+            h = float(np.clip(step_limit(u, lam), h_min, h))
     path.status = MAX_STEPS
     path.message = f"{MESSAGES[MAX_STEPS]} ({max_steps}) at lam = {lam:.6g}"
     return path

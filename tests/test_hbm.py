@@ -251,8 +251,9 @@ def test_natural_and_down_sweeps(p):
 
 
 def test_default_sweeps_complete_model_III_at_every_N_of_the_paper(p):
-    """hbm.sweep with its defaults completes Model III at eps2 = 1e-5 mm for N = 6-12 (issue 10),
-    doubling the samples where the coarse sampling turns the path back (N = 12)."""
+    """hbm.sweep with its defaults completes Model III at eps2 = 1e-5 mm for N = 6-12 at the default
+    samples. (An earlier orientation rule of the continuation turned the N = 12 path back over itself
+    at omega_bar = 1.093, which doubling the samples had papered over: tests/test_continuation.py.)"""
     sys_ = dl.Driveline(p)
     for N in (6, 8, 10, 12):
         sw = hbm.sweep(sys_, harmonics=N, stability=False)
@@ -261,7 +262,7 @@ def test_default_sweeps_complete_model_III_at_every_N_of_the_paper(p):
         assert all(q.n_time == sw.settings["n_time"] for q in sw.points)
         tried = sw.settings["n_time_tried"]
         assert tried[0]["n_time"] == hbm.default_n_time(N) and tried[-1]["status"] == 0
-    assert [t["n_time"] for t in tried] == [1024, 2048, 4096]  # N = 12
+        assert [t["n_time"] for t in tried] == [hbm.default_n_time(N)]
 
 
 def test_coefficients_of_samples_round_trip_against_explicit_sums():

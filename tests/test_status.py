@@ -54,8 +54,8 @@ def test_hbm_result_statuses(p):
     check(hbm.solve(dl.Driveline(p), 1.0, 6, stability=False), 0, hbm.RESULT_STATUS)
     check(hbm.solve(dl.Driveline(p), 1.0, 6, max_iter=1, homotopy=False, stability=False), 1,
           hbm.RESULT_STATUS)
-    # the exact (kinked) backlash at 20 harmonics: Newton's direction does not descend
-    check(hbm.solve(dl.Driveline(p, dl.ExactBacklash), 1.0, 20, homotopy=False, stability=False), 2,
+    # the exact (kinked) backlash, sampled, at 20 harmonics: Newton's direction does not descend
+    check(hbm.solve(dl.Driveline(p, dl.ExactBacklash), 1.0, 20, homotopy=False, stability=False, aft="sampled"), 2,
           hbm.RESULT_STATUS)
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a failure is a status, never a warning

@@ -9,10 +9,28 @@ the periodic response is sought as
 with nu the sub-harmonic index (nu = 1: the excitation period). The unknowns
 are the real coefficients, stored per degree of freedom as
 ``[a_0, a_1, b_1, ..., a_N, b_N]``. The linear part is exact in the frequency
-domain; the nonlinear force is evaluated at ``n_time`` equally spaced
-instants of one period and projected back (AFT), and so is its Jacobian, so
-the residual's derivatives with respect to the coefficients and to omega_bar
-are analytic (no finite differences inside the solver).
+domain. The nonlinear force is taken to the frequency domain in one of two
+ways (``aft``), with its Jacobian, so that the residual's derivatives with
+respect to the coefficients and to omega_bar are analytic (no finite
+differences inside the solver):
+
+``"sampled"``
+    the alternating frequency-time scheme: the laws evaluated at ``n_time``
+    equally spaced instants of one period and projected back by the DFT
+    (any law; a kinked one is integrated with the sampling's error);
+``"exact"``
+    for piecewise-linear laws (the exact backlash, a one-sided contact):
+    every crossing of a breakpoint located in the period and the force's
+    Fourier coefficients integrated in closed form over each interval
+    (:mod:`driveline._pwfourier`); no sampling, no smoothing parameter, and
+    grazing reported;
+``"auto"`` (default)
+    ``"exact"`` when every law of the system is piecewise linear, else
+    ``"sampled"``.
+
+Both give the Jacobian block of an element from the cosine and sine sums of
+its stiffness along the period through one table
+(:func:`driveline._pwfourier.product_block`).
 
 Newton works in scaled unknowns (each DOF divided by the system's
 ``x_scale``) with the residual divided by the norm of the forcing, so the
@@ -21,6 +39,7 @@ convergence criterion ``residual <= tol`` is relative.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any
 
@@ -28,11 +47,26 @@ import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
 
-from .. import _kernels, linear
+from .. import _kernels, _pwfourier, linear
 from .. import _validate as _v
 from ..system import MechanicalSystem
 
-__all__ = ["HarmonicBalance", "default_n_time", "coefficients_of_samples"]
+__all__ = ["HarmonicBalance", "default_n_time", "coefficients_of_samples", "AFT", "piecewise_linear"]
+
+#: how the nonlinear force reaches the frequency domain (see the module docstring)
+AFT = ("auto", "sampled", "exact")
+
+
+def piecewise_linear(system: MechanicalSystem) -> bool:
+    """True when every nonlinear element of the system has a piecewise-linear law (``law.pieces()``)."""
+    if not system.elements:
+        return False
+    for e in system.elements:
+        try:
+            e.law.pieces()
+        except ValueError:
+            return False
+    return True
 
 
 def default_n_time(harmonics: int) -> int:
@@ -82,11 +116,16 @@ class HarmonicBalance:
         Sub-harmonic index (>= 1): harmonics of omega / nu.
     n_time : int, optional
         Time samples per period for the AFT: a power of two >= 2N + 1;
-        default :func:`default_n_time`.
+        default :func:`default_n_time` (the exact projection does not use them
+        for the residual; :meth:`time_samples` does).
+    aft : {"auto", "sampled", "exact"}
+        How the nonlinear force reaches the frequency domain (see the module
+        docstring); ``self.aft`` is the one used.
     """
 
     def __init__(
-        self, system: MechanicalSystem, harmonics: int, nu: int = 1, n_time: int | None = None
+        self, system: MechanicalSystem, harmonics: int, nu: int = 1, n_time: int | None = None,
+        aft: str = "auto",
     ) -> None:
         if not isinstance(system, MechanicalSystem):
             _v.fail("system", "a system of the protocol (M, C, K, excitation, omega_ref, elements, "
@@ -99,20 +138,17 @@ class HarmonicBalance:
         n_time = _v.integer("n_time", n_time, 2 * N + 1, hint=f"pass at least 2N+1 = {2 * N + 1} samples")
         if n_time & (n_time - 1):
             _v.fail("n_time", "a power of two", n_time, f"e.g. n_time={2 ** math.ceil(math.log2(n_time))}")
+        aft = _v.choice("aft", aft, AFT)
+        pwl = piecewise_linear(system)
+        if aft == "exact" and not pwl:
+            _v.fail("aft", "'sampled' or 'auto' for this system (the exact projection needs piecewise-linear "
+                    "laws, such as dl.ExactBacklash or dl.OneSidedContact)", aft)
+        self.aft = "exact" if aft == "exact" or (aft == "auto" and pwl) else "sampled"
         self.system, self.N, self.nu, self.n_time = system, N, nu, n_time
         self.ndof = system.ndof
         self.nc = 2 * N + 1
         self.size = self.ndof * self.nc
-        tau = 2 * np.pi * np.arange(n_time) / n_time
         k = np.arange(1, N + 1)
-        E = np.empty((n_time, self.nc))
-        E[:, 0] = 1.0
-        E[:, 1::2] = np.cos(np.outer(tau, k))
-        E[:, 2::2] = np.sin(np.outer(tau, k))
-        self.E = E  # coefficients -> samples
-        P = E.T * (2.0 / n_time)
-        P[0] /= 2.0
-        self.P = P  # samples -> coefficients (exact for trig polynomials of order < n_time/2)
         # derivative operator on the coefficients of one DOF, for Omega = 1
         D = np.zeros((self.nc, self.nc))
         for kk in k:
@@ -149,61 +185,42 @@ class HarmonicBalance:
         self._kel = np.asarray(system.element_stiffness, dtype=float)
         self._kernels = [(int(k), np.ascontiguousarray(kp, dtype=float)) for k, kp in
                          (e.law.kernel for e in system.elements)]
+        # the laws' pieces, checked once (continuity, shapes) for the exact projection
+        self._pieces = [_pwfourier._law(*e.law.pieces()) for e in system.elements] if self.aft == "exact" else []
         self._nl_dofs = tuple(system.nonlinear_dofs)
         self._blocks = [(i, j) for i in self._nl_dofs for j in self._nl_dofs
                         if np.any(self._Del[:, i] * self._Del[:, j])]
-        self._aft_tables()
         # Hill's method: the constant parts of its quadratic eigenproblem
         self._MinvI = np.kron(np.linalg.inv(M), eye)
         self._CI = np.kron(C, eye)
         self._MD = np.kron(M, self.D)
 
-    # -- the alternating frequency-time transforms, by FFT --------------------------
-    def _aft_tables(self) -> None:
-        """Tables for ``P diag(j) E`` (the Jacobian block of a force whose derivative at the
-        samples is j) from the cosine and sine sums ``C_m = mean(j cos(m tau))`` and
-        ``S_m = mean(j sin(m tau))``, m = -2N..2N: the block is ``C_{k-l} + C_{k+l}``
-        (row cos k, column cos l), ``S_{k+l} - S_{k-l}`` (cos k, sin l),
-        ``S_{k+l} + S_{k-l}`` (sin k, cos l), ``C_{k-l} - C_{k+l}`` (sin k, sin l),
-        ``C_l``, ``S_l`` in the mean row and ``2 C_k``, ``2 S_k`` in the mean column.
-        The sums are exact DFT sums for any m, so the block is exact even when
-        2N exceeds n_time / 2."""
-        nc, N = self.nc, self.N
+    # -- the alternating frequency-time transforms ------------------------------------
+    @functools.cached_property
+    def E(self) -> NDArray[np.float64]:
+        """Coefficients -> samples at the n_time instants (n_time x nc)."""
         tau = 2 * np.pi * np.arange(self.n_time) / self.n_time
-        m = np.arange(2 * N + 1)
-        # rows 0..2N: C_m; rows 2N+1..4N+1: S_m
-        self._CS = np.vstack([np.cos(np.outer(m, tau)), np.sin(np.outer(m, tau))]) / self.n_time
+        k = np.arange(1, self.N + 1)
+        E = np.empty((self.n_time, self.nc))
+        E[:, 0] = 1.0
+        E[:, 1::2] = np.cos(np.outer(tau, k))
+        E[:, 2::2] = np.sin(np.outer(tau, k))
+        return E
 
-        def C(mm: int) -> tuple[int, float]:
-            return abs(mm), 1.0
+    @functools.cached_property
+    def P(self) -> NDArray[np.float64]:
+        """Samples -> coefficients (nc x n_time; exact for trigonometric polynomials of order < n_time/2)."""
+        P = self.E.T * (2.0 / self.n_time)
+        P[0] /= 2.0
+        return P
 
-        def S(mm: int) -> tuple[int, float]:
-            return 2 * N + 1 + abs(mm), (1.0 if mm >= 0 else -1.0)
-
-        def coefficient(r: int) -> tuple[str, int]:
-            return ("mean", 0) if r == 0 else (("cos", (r + 1) // 2) if r % 2 else ("sin", r // 2))
-
-        rows = np.zeros((4, nc, nc), dtype=int)
-        coefs = np.zeros((4, nc, nc))
-        for r in range(nc):
-            tr, k = coefficient(r)
-            for c in range(nc):
-                tc, q = coefficient(c)
-                if tr == "mean":
-                    entries = [(C(q), 1.0)] if tc != "sin" else [(S(q), 1.0)]
-                elif tc == "mean":
-                    entries = [(C(k), 2.0)] if tr == "cos" else [(S(k), 2.0)]
-                elif (tr, tc) == ("cos", "cos"):
-                    entries = [(C(k - q), 1.0), (C(k + q), 1.0)]
-                elif (tr, tc) == ("cos", "sin"):
-                    entries = [(S(k + q), 1.0), (S(k - q), -1.0)]
-                elif (tr, tc) == ("sin", "cos"):
-                    entries = [(S(k + q), 1.0), (S(k - q), 1.0)]
-                else:
-                    entries = [(C(k - q), 1.0), (C(k + q), -1.0)]
-                for t, ((row, sign), f) in enumerate(entries):
-                    rows[t, r, c], coefs[t, r, c] = row, sign * f
-        self._th = list(zip(coefs, rows))
+    @functools.cached_property
+    def _CS(self) -> NDArray[np.float64]:
+        """Rows 0..2N: ``cos(m tau_j) / n_time``; rows 2N+1..4N+1: ``sin(m tau_j) / n_time`` (the DFT
+        sums of a sampled stiffness, exact for any m)."""
+        tau = 2 * np.pi * np.arange(self.n_time) / self.n_time
+        m = np.arange(2 * self.N + 1)
+        return np.vstack([np.cos(np.outer(m, tau)), np.sin(np.outer(m, tau))]) / self.n_time
 
     #: above this size (nc * n_time) the FFT forms of synthesis and analysis beat the products
     _FFT_TRANSFORM = 65536
@@ -230,15 +247,76 @@ class HarmonicBalance:
         return out
 
     def _product_block(self, j: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``P diag(j) E`` (nc x nc) from the 2(2N+1) cosine and sine sums of ``j``
-        (by one real FFT when n_time > 4N and the sizes are large, else by a product)."""
+        """``P diag(j) E`` (nc x nc): :func:`~driveline._pwfourier.product_block` of the 2(2N+1)
+        DFT sums of the samples ``j`` (by one real FFT when n_time > 4N and the sizes are large,
+        else by a product)."""
         if self.n_time > 4 * self.N and self.nc * self.n_time > self._FFT_TRANSFORM:
             F = np.fft.rfft(j)[: 2 * self.N + 1] / self.n_time
             T = np.concatenate([F.real, -F.imag])
         else:
             T = self._CS @ j
-        (c1, r1), (c2, r2), (c3, r3), (c4, r4) = self._th
-        return c1 * T[r1] + c2 * T[r2] + c3 * T[r3] + c4 * T[r4]
+        return _pwfourier.product_block(T.reshape(2, 2 * self.N + 1), self.N, self.N)
+
+    def element_projection(self, z: NDArray[np.float64], jacobian: bool = True
+                           ) -> tuple[NDArray[np.float64], list[NDArray[np.float64]] | None, list]:
+        """The coefficients of every element's force and, with ``jacobian``, their derivatives.
+
+        Parameters
+        ----------
+        z : ndarray, shape (ndof * (2N+1),)
+            Coefficients [DOF units].
+        jacobian : bool
+
+        Returns
+        -------
+        forces : ndarray, shape (n_elements, 2N+1)
+            Coefficients of ``k_e g_e(w_e(t))`` [force units].
+        blocks : list of ndarray (2N+1, 2N+1), or None
+            ``d forces[e] / d (coefficients of w_e)``.
+        projections : list
+            The exact projections (:class:`~driveline._pwfourier.PiecewiseProjection`: crossings,
+            grazing) of each element, empty for the sampled AFT.
+        """
+        Zw = self._Del @ z.reshape(self.ndof, self.nc)
+        if self.aft == "exact":
+            forces = np.empty_like(Zw)
+            blocks: list | None = [] if jacobian else None
+            projections = []
+            for e, (b, s, o) in enumerate(self._pieces):
+                pr = _pwfourier._project(np.ascontiguousarray(Zw[e]), self.N, b, s, o, self.N, 1e-9)
+                projections.append(pr)
+                forces[e] = self._kel[e] * pr.force
+                if jacobian:
+                    blocks.append(self._kel[e] * _pwfourier.product_block(pr.sums, self.N, self.N))
+            return forces, blocks, projections
+        # the deflections at the samples, the laws there, projected back (AFT)
+        Wd = self._synthesis(Zw)
+        g = np.empty_like(Wd)
+        dg = np.empty_like(Wd)
+        for e, (kind, kp) in enumerate(self._kernels):
+            _kernels._evaluate(kind, kp, Wd[e], g[e], dg[e])
+        forces = self._analysis(self._kel[:, None] * g)
+        blocks = [self._product_block(self._kel[e] * dg[e]) for e in range(len(self._kernels))] \
+            if jacobian else None
+        return forces, blocks, []
+
+    def grazing(self, z: NDArray[np.float64]) -> dict[str, float | bool] | None:
+        """How near the solution ``z`` is to a tangential contact, by the exact projection.
+
+        Returns
+        -------
+        dict or None
+            ``grazing`` (bool), ``min_rate`` (the slowest crossing, relative to
+            the deflection's RMS rate), ``near_miss`` (the closest extremum that
+            does not cross, relative to its RMS amplitude), ``min_depth`` (the
+            shallowest excursion across), over every element; None for the
+            sampled AFT, which cannot tell.
+        """
+        if self.aft != "exact":
+            return None
+        _, _, prs = self.element_projection(z, jacobian=False)
+        return {"grazing": any(p.grazing for p in prs), "min_rate": min(p.min_rate for p in prs),
+                "near_miss": min(p.near_miss for p in prs), "min_depth": min(p.min_depth for p in prs)}
 
     # -- helpers ----------------------------------------------------------------
     def omega(self, omega_bar: float) -> float:
@@ -288,21 +366,16 @@ class HarmonicBalance:
         Cz, Mz = self._LC @ z, self._LM @ z
         R = self._LK @ z + W * Cz + (W * W) * Mz - self.F_mean - amp * self.F_harm
         nc = self.nc
+        blocks = None
         if self._kernels:
-            # element deflections at the samples, the laws there, projected back (AFT)
-            Wd = self._synthesis(self._Del @ z.reshape(self.ndof, nc))
-            g = np.empty_like(Wd)
-            dg = np.empty_like(Wd)
-            for e, (kind, kp) in enumerate(self._kernels):
-                _kernels._evaluate(kind, kp, Wd[e], g[e], dg[e])
-            fc = self._Del.T @ self._analysis(self._kel[:, None] * g)
+            forces, blocks, _ = self.element_projection(z, jacobian)
+            fc = self._Del.T @ forces
             for i in self._nl_dofs:
                 R[i * nc:(i + 1) * nc] += fc[i]
         if not jacobian:
             return R, None, None, None
         J = self._LK + W * self._LC + (W * W) * self._LM
         if self._kernels:
-            blocks = [self._product_block(self._kel[e] * dg[e]) for e in range(len(self._kernels))]
             for i, j in self._blocks:
                 Jij = J[i * nc:(i + 1) * nc, j * nc:(j + 1) * nc]
                 for e, B in enumerate(blocks):

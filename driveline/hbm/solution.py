@@ -60,6 +60,10 @@ class HBMResult(response.PeriodicResult):
     exponents : ndarray or None
         Hill's Floquet exponents [1/s] (the 2 ndof closest to the real axis), if
         stability was evaluated at this point.
+    grazing : bool or None
+        A contact of the solution is (nearly) tangential (the exact projection:
+        :meth:`HarmonicBalance.grazing`); None with the sampled AFT, which
+        cannot tell.
     multipliers : ndarray or None
         The Floquet multipliers ``exp(exponents * period)``.
     stable : bool or None
@@ -83,6 +87,7 @@ class HBMResult(response.PeriodicResult):
     njev: int = 0
     residual: float = math.nan
     exponents: NDArray[np.complex128] | None = None
+    grazing: bool | None = None
     multipliers: NDArray[np.complex128] | None = None
     stable: bool | None = None
     elapsed: float = 0.0
@@ -103,6 +108,11 @@ class HBMResult(response.PeriodicResult):
     @property
     def n_time(self) -> int:
         return self.hb.n_time
+
+    @property
+    def aft(self) -> str:
+        """How the force was projected: ``"sampled"`` (AFT) or ``"exact"``."""
+        return self.hb.aft
 
     @property
     def floquet_exponents(self) -> NDArray[np.complex128] | None:
@@ -208,6 +218,9 @@ def _result(hb: HarmonicBalance, u: NDArray, omega_bar: float, nres, stability_:
         iterations=it + nres.iterations, nfev=nf + nres.nfev, njev=nj + nres.njev, residual=res,
         elapsed=0.0 if t_start is None else time.perf_counter() - t_start, settings=settings or {},
     )
+    if out.success:
+        g = hb.grazing(z)
+        out.grazing = None if g is None else g["grazing"]
     if stability_ and out.success:
         stability(out)
     return out
@@ -218,8 +231,11 @@ def accepted(hb: HarmonicBalance, u: NDArray, lam: float, iters: int, settings: 
     res = HBMResult(hb=hb, coefficients=(u * hb.scale).reshape(hb.ndof, hb.nc), omega_bar=float(lam),
                     success=True, status=Status.CONVERGED, message=RESULT_STATUS[Status.CONVERGED],
                     iterations=int(iters), settings=settings)
-    R, _, _, _ = hb.residual(res.coefficients.ravel(), res.omega_bar, jacobian=False)
+    z = res.coefficients.ravel()
+    R, _, _, _ = hb.residual(z, res.omega_bar, jacobian=False)
     res.residual = float(np.linalg.norm(R) / hb.f_scale)
+    g = hb.grazing(z)
+    res.grazing = None if g is None else g["grazing"]
     return res
 
 
@@ -242,6 +258,7 @@ def solve(
     homotopy: bool = True,
     stability: bool = True,
     hb: HarmonicBalance | None = None,
+    aft: str = "auto",
 ) -> HBMResult:
     """Periodic response at one frequency by harmonic balance.
 
@@ -272,7 +289,11 @@ def solve(
         Compute Hill's Floquet exponents of the solution.
     hb : HarmonicBalance, optional
         A discretisation of ``system`` to reuse (it then decides ``harmonics``,
-        ``nu`` and ``n_time``).
+        ``nu``, ``n_time`` and ``aft``).
+    aft : {"auto", "sampled", "exact"}
+        How the nonlinear force reaches the frequency domain
+        (:class:`HarmonicBalance`): by default exactly for piecewise-linear
+        laws (no sampling), by the sampled AFT otherwise.
 
     Returns
     -------
@@ -283,7 +304,7 @@ def solve(
     omega_bar = check_omega_bar(omega_bar)
     tol = _v.real("tol", tol, positive=True)
     max_iter = _v.integer("max_iter", max_iter, 1, hint="pass the Newton iterations per solve")
-    hb = HarmonicBalance(system, harmonics, nu, n_time) if hb is None else hb
+    hb = HarmonicBalance(system, harmonics, nu, n_time, aft) if hb is None else hb
     settings = {"tol": tol, "max_iter": max_iter}
     fun = hb.scaled(omega_bar=omega_bar)
     f = lambda u, jac=True: fun(u, 1.0, jac)[:2]  # noqa: E731

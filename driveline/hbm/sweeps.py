@@ -24,7 +24,7 @@ from .. import _validate as _v
 from ..continuation import MAX_STEPS, STEP_MIN, TURNED_BACK, locate_fold, pseudo_arclength, tangent
 from ..response import Failure, SweepStatus
 from ..system import MechanicalSystem
-from .discretisation import HarmonicBalance, check_harmonics, default_n_time
+from .discretisation import AFT, HarmonicBalance, check_harmonics, default_n_time
 from .solution import HBMResult, _result, accepted, check_omega_bar, newton_at, solve, stability
 
 __all__ = ["HBMSweep", "SweepSettings", "sweep", "SWEEP_STATUS", "AUTO_N_TIME", "tangents", "locate_folds", "path_point"]
@@ -146,6 +146,7 @@ class SweepSettings:
     h_max: float
     restart: bool
     stop_on_failure: bool
+    aft: str = "auto"
 
     @property
     def start(self) -> float:
@@ -174,12 +175,13 @@ def sweep(
     tol: float = 1e-10,
     max_iter: int = 8,
     stability: bool | str = True,
-    max_steps: int = 5000,
+    max_steps: int = 20000,
     h_min: float = 1e-6,
     h_max: float | None = None,
     restart: bool = False,
     stop_on_failure: bool = False,
     progress: Callable[[float], None] | None = None,
+    aft: str = "auto",
 ) -> HBMSweep:
     """Frequency sweep of the periodic response by harmonic balance.
 
@@ -235,6 +237,11 @@ def sweep(
         Natural stepping: stop at the first point that does not converge (status 6).
     progress : callable, optional
         Called with the current omega_bar after every accepted point.
+    aft : {"auto", "sampled", "exact"}
+        How the nonlinear force reaches the frequency domain
+        (:class:`HarmonicBalance`): by default exactly for piecewise-linear
+        laws (no sampling: ``n_time`` then only sets the samples of the
+        tables, and is not doubled), by the sampled AFT otherwise.
 
     Returns
     -------
@@ -264,15 +271,18 @@ def sweep(
         max_iter=_v.integer("max_iter", max_iter, 1, hint="pass the Newton iterations per point"),
         stability=mode, max_steps=_v.integer("max_steps", max_steps, 1), h_min=_v.real("h_min", h_min, positive=True),
         h_max=10 * step if h_max is None else _v.real("h_max", h_max, positive=True), restart=bool(restart),
-        stop_on_failure=bool(stop_on_failure))
-    if n_time is not None:
-        return _sweep_once(HarmonicBalance(system, N, nu, n_time), cfg, progress)
+        stop_on_failure=bool(stop_on_failure), aft=_v.choice("aft", aft, AFT))
+    hb0 = HarmonicBalance(system, N, nu, cfg.n_time, cfg.aft)
+    cfg = replace(cfg, aft=hb0.aft)
+    if n_time is not None or hb0.aft == "exact":
+        return _sweep_once(hb0, cfg, progress)
     # the default samples, doubled (twice at most) while the path does not reach the end of
     # the range: coarse sampling of a sharp force can put corners into the branch
     tried = []
     for factor in AUTO_N_TIME:
         c = replace(cfg, n_time=factor * cfg.n_time // AUTO_N_TIME[0])
-        out = _sweep_once(HarmonicBalance(system, N, nu, c.n_time), c, progress)
+        out = _sweep_once(hb0 if factor == AUTO_N_TIME[0] else HarmonicBalance(system, N, nu, c.n_time, c.aft), c,
+                          progress)
         tried.append({"n_time": c.n_time, "status": int(out.status)})
         if out.status in (SweepStatus.COMPLETE, SweepStatus.WITH_FAILURES):
             break
@@ -296,6 +306,42 @@ def _sweep_once(hb: HarmonicBalance, cfg: SweepSettings, progress) -> HBMSweep:
     return out
 
 
+class GrazingStep:
+    """The step limit of a continuation of the exact projection: a fraction of the distance to the next
+    grazing along the path.
+
+    The residual of a piecewise-linear law is smooth between grazings (a
+    crossing pair born or dying) and only Hölder-continuous in its Jacobian at
+    them, so Newton's corrector converges only within about the distance to
+    the grazing. At every accepted point the distances of the extrema of each
+    element's deflection to the breakpoints (``min_depth``, ``near_miss`` of
+    the projection, relative to the deflection's amplitude) are compared with
+    those at the previous point; a measure that shrinks at that rate reaches 0
+    after ``measure / rate`` of arclength, and the next step is at most
+    ``fraction`` of it. Within ``floor`` of a grazing the step is ``3 floor``,
+    so the path steps across it instead of approaching it forever.
+    """
+
+    def __init__(self, hb: HarmonicBalance, fraction: float = 0.9, floor: float = 1e-7) -> None:
+        self.hb, self.fraction, self.floor = hb, fraction, floor
+        self.prev: tuple[NDArray, NDArray] | None = None
+
+    def __call__(self, u: NDArray, lam: float) -> float:
+        g = self.hb.grazing(u * self.hb.scale)
+        m = np.array([g["min_depth"], g["near_miss"]])
+        here = np.concatenate([u, [lam]])
+        limit = math.inf
+        if self.prev is not None:
+            ds = float(np.linalg.norm(here - self.prev[0]))
+            rate = (self.prev[1] - m) / ds if ds > 0 else np.zeros(2)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dist = np.where((rate > 0) & np.isfinite(m), m / rate, math.inf)
+            d = float(np.min(dist))
+            limit = self.fraction * d if d > self.floor else 3.0 * self.floor
+        self.prev = (here, m)
+        return limit
+
+
 def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settings: dict[str, Any],
                progress) -> HBMSweep:
     fun = hb.scaled()
@@ -311,7 +357,7 @@ def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settin
         path = pseudo_arclength(
             fun, start.coefficients.ravel() / hb.scale, w_start, (w_start, w1), tol=cfg.tol, h0=cfg.step,
             h_min=cfg.h_min, h_max=cfg.h_max, max_steps=cfg.max_steps, max_iter=cfg.max_iter, target_iter=4,
-            progress=progress,
+            progress=progress, **(dict(step_limit=GrazingStep(hb), max_halvings=4) if hb.aft == "exact" else {}),
         )
         folds += path.folds
         pts += [accepted(hb, u, lam, it, point_settings) for u, lam, it in zip(path.u, path.lam, path.iters)]

@@ -1,0 +1,51 @@
+"""The pseudo-arclength continuation: folds passed in the direction of travel, however sharp."""
+
+import numpy as np
+import pytest
+
+from driveline import continuation as co
+
+
+def sharp_fold(delta):
+    """r(u, lam) = lam + (u / delta)^2 - 1: a fold at (0, 1) whose curvature is 2 / delta^2."""
+
+    def fun(u, lam, jacobian=True):
+        r = np.array([lam + (u[0] / delta) ** 2 - 1.0])
+        if not jacobian:
+            return r, None, None
+        return r, np.array([[2 * u[0] / delta**2]]), np.array([1.0])
+
+    return fun
+
+
+def test_a_smooth_fold_is_passed_and_located():
+    """From u = -2 (lam = -3) the branch rises to the fold at lam = 1 and comes down on u > 0."""
+    fun = sharp_fold(1.0)
+    path = co.pseudo_arclength(fun, np.array([-2.0]), -3.0, (-3.0, 2.0), h0=0.05, h_max=0.2)
+    u, lam = np.array([x[0] for x in path.u]), np.array(path.lam)
+    assert path.status == co.TURNED_BACK and u[-1] > 0 and lam[-1] < -3.0
+    assert len(path.folds) == 1 and 0.9 < path.folds[0] <= 1.0
+    np.testing.assert_allclose(lam + u**2 - 1.0, 0.0, atol=1e-9)
+    assert np.all(np.diff(u) > 0)
+    # the fold located between the two points around it
+    i = int(np.nonzero(u > 0)[0][0]) - 1
+    a, b = np.array([u[i], lam[i]]), np.array([u[i + 1], lam[i + 1]])
+    _, Ju, Jl = fun(a[:1], a[1])
+    point, bracket, complete = co.locate_fold(fun, a, co.tangent(Ju, Jl, b - a), b)
+    assert complete and point[1] == pytest.approx(1.0, abs=1e-12) and abs(point[0]) < 1e-6
+
+
+def test_the_orientation_is_the_sign_of_the_bordered_determinant():
+    """Travelling to larger u on both sides of the fold, the tangent turns by almost 180 degrees between
+    u = -0.9 and u = +0.9 (its lam component changes sign), yet the bordered determinant keeps its
+    sign: the direction of travel is what it measures, not the agreement of two tangents."""
+    fun = sharp_fold(0.1)
+    signs, tangents = [], []
+    for u in (-0.09, -0.01, 0.0, 0.01, 0.09):
+        _, Ju, Jl = fun(np.array([u]), 1 - (u / 0.1) ** 2)
+        t = co.tangent(Ju, Jl, np.array([1.0, 0.0]))          # oriented to larger u
+        assert t[0] > 0
+        tangents.append(t)
+        signs.append(co.orientation(Ju, Jl, t))
+    assert len(set(signs)) == 1 and signs[0] != 0
+    assert tangents[0] @ tangents[-1] < -0.9
