@@ -97,7 +97,10 @@ class Shaft:
     damping: float = 0.0
 
     def __post_init__(self) -> None:
-        _v.real(f"shaft {self.name!r} stiffness", self.stiffness, nonnegative=True)
+        # a shaft of zero stiffness holds nothing: the chain it closes has no static position (and
+        # every steady state fails); a pure damper is not a component of this library
+        _v.real(f"shaft {self.name!r} stiffness", self.stiffness, positive=True,
+                hint="a shaft without stiffness holds nothing (leave the shaft out, or give its stiffness)")
         _v.real(f"shaft {self.name!r} damping", self.damping, nonnegative=True)
 
 
@@ -283,6 +286,44 @@ class Assembly:
             for c in self.coordinates:
                 if c not in comp:
                     _v.fail("coordinates", "names of shafts, meshes, contacts or clearances", c)
+            if len(set(self.coordinates)) != len(self.coordinates):
+                _v.fail("coordinates", "distinct names (each component's deflection once)", list(self.coordinates))
+
+    # -- how the parts hang together -------------------------------------------------
+    def _links(self) -> list[tuple[str, str | None]]:
+        """The pairs of inertias (or inertia and ground, None) each component joins."""
+        out = [tuple(c.between) for c in (*self.shafts, *self.contacts, *self.clearances)]
+        return out + [tuple(m.gears) for m in self.meshes]
+
+    def unconnected(self) -> list[str]:
+        """The inertias no shaft, mesh, contact or clearance names (loads and drags do not connect)."""
+        touched = {x for pair in self._links() for x in pair if x is not None}
+        return [i.name for i in self.inertias if i.name not in touched]
+
+    def chains(self) -> list[tuple[str, ...]]:
+        """The groups of inertias joined by components (through ground too), in the order of the inertias.
+
+        One chain is the normal case; a second one is a second system that
+        does not act on the first (see :func:`driveline.systemfile.load_assembly`,
+        which warns about it).
+        """
+        parent = {i.name: i.name for i in self.inertias}
+        parent["ground"] = "ground"
+
+        def root(x: str) -> str:
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = parent[x]
+            return x
+
+        for a, b in self._links():
+            ra, rb = root(a), root("ground" if b is None else b)
+            if ra != rb:
+                parent[ra] = rb
+        groups: dict[str, list[str]] = {}
+        for i in self.inertias:
+            groups.setdefault(root(i.name), []).append(i.name)
+        return [tuple(g) for g in groups.values()]
 
     # -- lookups ---------------------------------------------------------------
     def inertia(self, name: str) -> Inertia:
@@ -383,6 +424,10 @@ class AssembledSystem(System):
         if r == 0:
             _v.fail("assembly", "at least one shaft, mesh, contact or clearance that deflects", "none",
                     "a system of free inertias has no vibration to solve")
+        loose = a.unconnected()
+        if loose:
+            _v.fail(f"inertia {loose[0]!r}", "connected by a shaft, mesh, contact or clearance", "nothing",
+                    "no component names it (a load or a drag does not connect it); connect it or leave it out")
         order = list(a.coordinates) if a.coordinates is not None else []
         order += [k for k in rows if k not in order]
         chosen: list[str] = []
@@ -449,7 +494,61 @@ class AssembledSystem(System):
                                              self._unit(c.name), c.force_name or f"F_{c.name}",
                                              self._force_unit(c.name)))
         self.elements = tuple(elements)
+        for name in ("M", "C", "K"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                _v.fail(f"the reduced {name}", "finite", "values that overflow",
+                        "a mass, stiffness or radius so large or small that the reduction overflows")
+        if not (np.all(np.isfinite(self.excitation.mean)) and all(np.all(np.isfinite(v)) for v in
+                                                                  self.excitation.harmonics.values())):
+            _v.fail("the reduced load", "finite", "values that overflow", "a load too large for the reduction")
         self._finish()
+        self._check_held()
+
+    def _check_held(self) -> None:
+        """Physical checks of the reduced system: every motion is held by some stiffness, and the mean
+        load has a static position to press the system into (a ``ValueError`` naming the motion)."""
+        K_all = self.K.copy()
+        for e in self.elements:
+            K_all += e.stiffness * np.outer(e.direction, e.direction)
+        # the stiffness against each motion, relative to the stiffest (mass-normalised: the modes)
+        L = np.linalg.cholesky(self.M)
+        Li = np.linalg.inv(L)
+        w2, V = np.linalg.eigh(Li @ K_all @ Li.T)
+        top = max(float(np.abs(w2).max()), np.finfo(float).tiny)
+        if w2.min() <= 1e-14 * top:
+            mode = Li.T @ V[:, 0]
+            names = [self.dof_names[j] for j in np.argsort(-np.abs(mode)) if abs(mode[j]) > 1e-3 * np.abs(mode).max()]
+            _v.fail("the stiffness", "one that holds every motion (positive definite with every component "
+                    "engaged)", "a singular one", f"nothing holds the motion of {', '.join(names[:4])}: "
+                    "a stiffness of zero, or one negligible beside the others")
+        # under the mean load: the contacts it opens may leave a motion pushed with nothing to hold it
+        y = self.x_ref
+        K = self.K.copy()
+        for e in self.elements:
+            w = float(e.direction @ y)
+            if isinstance(e.law, OneSidedContact):
+                on = e.law.side * w > e.law.gap * (1 - 1e-9)
+            elif e.law.half_gap is not None:
+                on = abs(w) > e.law.half_gap * (1 - 1e-9)
+            else:
+                on = True
+            if on:
+                K += e.stiffness * np.outer(e.direction, e.direction)
+        w2, V = np.linalg.eigh(Li @ K @ Li.T)
+        free = V[:, w2 <= 1e-14 * top]
+        if free.size:
+            f = Li @ self.excitation.mean
+            push = free.T @ f
+            scale = max(float(np.abs(f).max()), np.finfo(float).tiny)
+            if np.abs(push).max() > 1e-9 * scale:
+                mode = Li.T @ free[:, int(np.argmax(np.abs(push)))]
+                names = [self.dof_names[j] for j in np.argsort(-np.abs(mode))
+                         if abs(mode[j]) > 1e-3 * np.abs(mode).max()]
+                _v.fail("the mean load", "one the system can hold (a static position to press it into)",
+                        "a load that pushes a free motion",
+                        f"the motion of {', '.join(names[:4])} is held only by a contact that the mean load "
+                        "opens, so it drifts away and has no periodic steady state; reverse the contact's "
+                        "side or the load, or add a shaft")
 
     # -- the reduction -----------------------------------------------------------
     def _reduce(self, Q: NDArray) -> NDArray:

@@ -60,13 +60,21 @@ The format (the book's chapter "Your own driveline" shows whole files;
 Every mistake (a missing or unknown key, a value out of range, a name that
 refers to nothing, a backlash smaller than its smoothing, a mesh between an
 inertia and itself) raises :class:`SystemFileError` naming the file, the
-table, the key, the value and what is valid.
+table, the key, the value and what is valid. So do the physical checks made
+at load: a shaft of zero stiffness, an inertia no component connects, a
+motion no stiffness holds, a mean load that pushes a motion held only by a
+contact it opens. A file that describes two separate chains (which do not
+act on each other) loads with a :class:`SystemFileWarning`: a user may mean
+it, but more often a shaft is missing. A free rigid-body motion (a chain
+held to no ground) is normal for a driveline and is removed on purpose.
 """
 
 from __future__ import annotations
 
 import difflib
+import math
 import tomllib
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -75,7 +83,7 @@ import numpy as np
 from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft
 from .smoothing import BACKLASH_MODELS, ExactBacklash, ModelIII, OneSidedContact, SmoothingModel
 
-__all__ = ["SystemFileError", "load_assembly", "load_system", "MODELS"]
+__all__ = ["SystemFileError", "SystemFileWarning", "load_assembly", "load_system", "MODELS"]
 
 #: the backlash models a file may name
 MODELS = BACKLASH_MODELS
@@ -83,6 +91,10 @@ MODELS = BACKLASH_MODELS
 
 class SystemFileError(ValueError):
     """A system file that cannot describe a system; the message names file, table, key and value."""
+
+
+class SystemFileWarning(UserWarning):
+    """A system file that loads but may not say what its author meant (e.g. two separate chains)."""
 
 
 class _Table:
@@ -120,7 +132,7 @@ class _Table:
         v = self.raw(key, required, default)
         if v is None:
             return v
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+        if not _finite(v):
             self.fail(key, "a finite number", v)
         if positive and not v > 0:
             self.fail(key, "> 0", v)
@@ -157,6 +169,16 @@ class _Table:
                       "check the spelling and the unit in the key's name")
 
 
+def _finite(v: Any) -> bool:
+    """A finite real number of the file (a bool is not a number; an integer too large for a float is not finite)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
+
+
 def _tables(file: str, doc: dict, key: str) -> list[_Table]:
     items = doc.get(key, [])
     if not isinstance(items, list):
@@ -172,7 +194,7 @@ def _law(t: _Table, suffix: str) -> SmoothingModel:
     """A backlash model from ``backlash_<u>``, ``model`` and its parameters (``<u>`` the unit)."""
     b = t.number(f"backlash_{suffix}", positive=True)
     model = t.text("model")
-    if model not in MODELS:
+    if model not in tuple(MODELS):
         t.fail("model", "one of " + ", ".join(f'"{m}"' for m in MODELS), model)
     params = {"I": (f"sigma_per_{suffix}",), "II": (f"sigma_per_{suffix}",),
               "III": (f"eps2_{suffix}", "n"), "exact": ()}[model]
@@ -182,13 +204,13 @@ def _law(t: _Table, suffix: str) -> SmoothingModel:
             t.fail(k, f"left out for model {model!r} (its parameters: {', '.join(params) or 'none'})",
                    t.data[k])
     if model == "exact":
-        return ExactBacklash(b)
+        return _checked(t, ExactBacklash, b)
     if model in ("I", "II"):
         sigma = t.number(f"sigma_per_{suffix}", positive=True)
         if 2.0 / sigma >= 0.5 * b:
             t.fail(f"backlash_{suffix}", f"larger than its smoothing: > 4 / sigma = {4 / sigma:g} (the tanh or "
                    "arctan switch must be narrow beside the clearance)", b)
-        return MODELS[model](b, sigma)
+        return _checked(t, MODELS[model], b, sigma)
     eps2 = t.number(f"eps2_{suffix}", positive=True)
     n = t.raw("n")
     if isinstance(n, bool) or not isinstance(n, int) or n < 2 or n % 2:
@@ -196,8 +218,8 @@ def _law(t: _Table, suffix: str) -> SmoothingModel:
     if not eps2 < ModelIII.eps2_limit(b, n):
         t.fail(f"backlash_{suffix}", f"larger than its smoothing: > 2 (n - 1) eps2 = {2 * (n - 1) * eps2:g} "
                "(so that Model III's polynomial starts inside the clearance, B1 > 0)", b)
-    sw = t.number(f"sigma_switch_per_{suffix}", required=False)
-    return ModelIII(b, eps2, n, sw)
+    sw = t.number(f"sigma_switch_per_{suffix}", required=False, positive=True)
+    return _checked(t, ModelIII, b, eps2, n, sw)
 
 
 def _between(t: _Table, inertias: dict[str, Inertia]) -> tuple[str, str | None]:
@@ -242,9 +264,16 @@ def load_assembly(path: str | Path) -> Assembly:
     path = Path(path)
     file = str(path)
     if not path.is_file():
-        raise FileNotFoundError(f"{file}: no such system file")
+        raise FileNotFoundError(f"{file}: no such system file" + (" (it is a folder)" if path.is_dir() else ""))
     try:
-        doc = tomllib.loads(path.read_text())
+        text = path.read_bytes().decode("utf-8")
+    except OSError as exc:
+        raise SystemFileError(f"{file}: cannot be read: {exc.strerror or exc}") from None
+    except UnicodeDecodeError as exc:
+        raise SystemFileError(f"{file}: must be UTF-8 text (a TOML file), got a byte {exc.object[exc.start]:#04x} "
+                              f"at offset {exc.start}") from None
+    try:
+        doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise SystemFileError(f"{file}: not valid TOML: {exc}") from None
     top = _Table(file, "the file", doc)
@@ -259,9 +288,25 @@ def load_assembly(path: str | Path) -> Assembly:
     coords = sysT.raw("coordinates", required=False)
     if coords is not None and (not isinstance(coords, list) or not all(isinstance(c, str) for c in coords)):
         sysT.fail("coordinates", "a list of component names", coords)
+    if coords is not None and len(set(coords)) != len(coords):
+        sysT.fail("coordinates", "distinct names (each component's deflection once)", coords)
     sysT.done()
 
     inertias: dict[str, Inertia] = {}
+    inertia_tables: dict[str, _Table] = {}
+    components: dict[str, str] = {}            # name -> the table that gave it
+
+    def component_name(t: _Table) -> str:
+        nm = t.text("name")
+        if nm in inertias or nm == "ground":
+            t.fail("name", "different from every inertia's and from \"ground\" (a component and an inertia "
+                   "named alike would make 'between' and 'coordinates' ambiguous)", nm)
+        if nm in components:
+            t.fail("name", f"unique among shafts, meshes, contacts and clearances (also the name of {components[nm]})",
+                   nm)
+        components[nm] = t.where
+        return nm
+
     for t in _tables(file, doc, "inertia"):
         nm = t.text("name")
         if nm in inertias or nm == "ground":
@@ -270,25 +315,30 @@ def load_assembly(path: str | Path) -> Assembly:
         if not value > 0:
             t.fail(key, "> 0", value)
         inertias[nm] = _checked(t, Inertia, nm, value, key == "mass_kg")
+        inertia_tables[nm] = t
         t.done()
     if not inertias:
         raise SystemFileError(f"{file}: [[inertia]] must be given at least once, got none")
 
     shafts = []
     for t in _tables(file, doc, "shaft"):
-        nm = t.text("name")
+        nm = component_name(t)
         a, b = _between(t, inertias)
         u = _units(inertias[a])
         if b is not None and inertias[a].translational != inertias[b].translational:
             t.fail("between", "two coordinates of one kind (two inertias or two masses)", [a, b])
-        k = t.number(u["stiffness"], positive=False, nonnegative=True)
+        k = t.raw(u["stiffness"], required=False)
+        if k is not None and not isinstance(k, bool) and isinstance(k, (int, float)) and k == 0:
+            t.fail(u["stiffness"], "> 0", k, "a shaft without stiffness holds nothing: leave the shaft out, "
+                   "or give its stiffness")
+        k = t.number(u["stiffness"], positive=True)
         c = t.number(u["damping"], required=False, default=0.0, nonnegative=True)
         shafts.append(_checked(t, Shaft, nm, (a, b), k, c))
         t.done()
 
     meshes = []
     for t in _tables(file, doc, "mesh"):
-        nm = t.text("name")
+        nm = component_name(t)
         g = t.names("gears", 2)
         for x in g:
             if x not in inertias:
@@ -301,7 +351,7 @@ def load_assembly(path: str | Path) -> Assembly:
         if (not isinstance(radii, list) or len(radii) != 2
                 or not all(isinstance(r, (int, float)) and not isinstance(r, bool) for r in radii)):
             t.fail("base_radii_m", "a list of two numbers", radii)
-        if not all(r > 0 and np.isfinite(r) for r in radii):
+        if not all(_finite(r) and r > 0 for r in radii):
             t.fail("base_radii_m", "two base radii > 0", radii)
         k = t.number("stiffness_N_per_m", positive=True)
         c = t.number("damping_N_s_per_m", required=False, default=0.0, nonnegative=True)
@@ -312,12 +362,12 @@ def load_assembly(path: str | Path) -> Assembly:
 
     contacts = []
     for t in _tables(file, doc, "contact"):
-        nm = t.text("name")
+        nm = component_name(t)
         a, b = _between(t, inertias)
         u = _units(inertias[a])
         gap = t.number(f"gap_{u['x']}", nonnegative=True)
         side = t.raw("side", required=False, default=1)
-        if side not in (1, -1) or isinstance(side, bool):
+        if isinstance(side, bool) or not isinstance(side, (int, float)) or side not in (1, -1):
             t.fail("side", "+1 or -1 (the sense in which the deflection closes the gap)", side)
         k = t.number(u["stiffness"], positive=True)
         fn = t.text("force_name", required=False)
@@ -326,7 +376,7 @@ def load_assembly(path: str | Path) -> Assembly:
 
     clearances = []
     for t in _tables(file, doc, "clearance"):
-        nm = t.text("name")
+        nm = component_name(t)
         a, b = _between(t, inertias)
         u = _units(inertias[a])
         k = t.number(u["stiffness"], positive=True)
@@ -374,20 +424,40 @@ def load_assembly(path: str | Path) -> Assembly:
             if c not in names:
                 sysT.fail("coordinates", "names of shafts, meshes, contacts or clearances ("
                           + ", ".join(sorted(names)) + ")", c)
+    if not names:
+        raise SystemFileError(f"{file}: [[shaft]], [[mesh]], [[contact]] or [[clearance]] must be given at least "
+                              "once (the components that deflect), got none")
     try:
-        return Assembly(name=name, inertias=tuple(inertias.values()), reference_frequency=f_ref,
-                        shafts=tuple(shafts), meshes=tuple(meshes), contacts=tuple(contacts),
-                        clearances=tuple(clearances), drags=tuple(drags), loads=tuple(loads),
-                        coordinates=tuple(coords) if coords is not None else None,
-                        firing_per_rev=firing, source=file)
+        a = Assembly(name=name, inertias=tuple(inertias.values()), reference_frequency=f_ref,
+                     shafts=tuple(shafts), meshes=tuple(meshes), contacts=tuple(contacts),
+                     clearances=tuple(clearances), drags=tuple(drags), loads=tuple(loads),
+                     coordinates=tuple(coords) if coords is not None else None,
+                     firing_per_rev=firing, source=file)
     except ValueError as exc:
+        raise SystemFileError(f"{file}: {exc}") from None
+    # physical checks: the reduction of the whole (errors), then how the parts hang together
+    for nm in a.unconnected():
+        inertia_tables[nm].fail("name", "the name of an inertia that a shaft, mesh, contact or clearance "
+                                "connects (a load or a drag does not connect it)", nm,
+                                "connect it, or leave it out")
+    _built(a, file)
+    chains = a.chains()
+    if len(chains) > 1:
+        warnings.warn(SystemFileWarning(
+            f"{file}: the system is {len(chains)} separate chains (" + "; ".join(", ".join(c) for c in chains)
+            + "), which do not act on each other: is a shaft or a mesh missing?"), stacklevel=2)
+    return a
+
+
+def _built(a: Assembly, file: str) -> AssembledSystem:
+    """``a.build()``, its errors (the physical checks of the reduction) naming the file."""
+    try:
+        with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
+            return a.build()
+    except (ValueError, ArithmeticError) as exc:
         raise SystemFileError(f"{file}: {exc}") from None
 
 
 def load_system(path: str | Path) -> AssembledSystem:
     """The system of a file (:func:`load_assembly`, then :meth:`Assembly.build`)."""
-    a = load_assembly(path)
-    try:
-        return a.build()
-    except ValueError as exc:
-        raise SystemFileError(f"{path}: {exc}") from None
+    return _built(load_assembly(path), str(path))

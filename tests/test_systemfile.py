@@ -3,11 +3,12 @@ and what is valid; a bad file writes nothing."""
 
 import subprocess
 import sys
+import warnings
 
 import pytest
 
 import driveline as dl
-from driveline.systemfile import SystemFileError, load_assembly, load_system
+from driveline.systemfile import SystemFileError, SystemFileWarning, load_assembly, load_system
 
 GOOD = '''
 [system]
@@ -146,10 +147,122 @@ def test_duplicate_names_and_not_toml(tmp_path):
         load_assembly(tmp_path / "missing.toml")
 
 
-def test_a_bad_file_writes_nothing(tmp_path):
+def test_a_bad_file_writes_nothing(tmp_path, capsys):
+    from driveline import cli
+
+    f = write(tmp_path, GOOD.replace("inertia_kg_m2 = 0.001", "inertia_kg_m2 = -0.001"))
+    out = tmp_path / "out"
+    rc = cli.main(["map", str(f), "--omega-bar", "0.5:1.5:3", "--amplitude", "0:20:2", "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "must be > 0, got -0.001" in err and str(f) in err
+    assert err.startswith("error: ") and err.count("\n") == 1
+    assert not out.exists()
+
+
+@pytest.mark.processes
+def test_a_bad_file_writes_nothing_from_the_shell(tmp_path):
     f = write(tmp_path, GOOD.replace("inertia_kg_m2 = 0.001", "inertia_kg_m2 = -0.001"))
     out = tmp_path / "out"
     r = subprocess.run([sys.executable, "-m", "driveline", "map", str(f), "--omega-bar", "0.5:1.5:3",
                         "--amplitude", "0:20:2", "--out", str(out)], capture_output=True, text=True)
     assert r.returncode == 2 and "must be > 0, got -0.001" in r.stderr and str(f) in r.stderr
+    assert r.stderr.count("\n") == 1 and "Traceback" not in r.stderr
     assert not out.exists()
+
+
+# -- physical checks at load ------------------------------------------------------------------------
+def test_a_shaft_without_stiffness_is_an_error(tmp_path):
+    msg = expect(tmp_path, GOOD.replace("stiffness_N_m_per_rad = 900.0", "stiffness_N_m_per_rad = 0.0"),
+                 "[[shaft]] 1 ('clutch'), key 'stiffness_N_m_per_rad' must be > 0, got 0.0")
+    assert "holds nothing" in msg
+    expect(tmp_path, GOOD.replace("stiffness_N_m_per_rad = 900.0", "stiffness_N_m_per_rad = -900.0"),
+           "key 'stiffness_N_m_per_rad' must be > 0, got -900.0")
+    with pytest.raises(ValueError, match="shaft 's' stiffness must be a positive number, got 0.0"):
+        dl.Shaft("s", ("a", None), 0.0)
+
+
+def test_an_inertia_no_component_connects_is_an_error(tmp_path):
+    extra = GOOD.replace("[[shaft]]", '[[inertia]]\nname = "spare"\ninertia_kg_m2 = 0.2\n\n[[shaft]]')
+    expect(tmp_path, extra, "[[inertia]] 3 ('spare'), key 'name' must be the name of an inertia that a shaft, "
+           "mesh, contact or clearance connects", "a load or a drag does not connect it")
+    # through the components as well
+    a = dl.Assembly("loose", (dl.Inertia("a", 1.0), dl.Inertia("b", 1.0)), 1.0,
+                    shafts=(dl.Shaft("s", ("a", None), 1.0),), loads=(dl.Load("b", 1.0),))
+    with pytest.raises(ValueError, match="inertia 'b' must be connected by a shaft, mesh, contact or clearance"):
+        a.build()
+
+
+def test_a_motion_nothing_holds_is_an_error(tmp_path):
+    """A shaft so soft beside the mesh that the reduced stiffness is singular."""
+    expect(tmp_path, GOOD.replace("stiffness_N_m_per_rad = 900.0", "stiffness_N_m_per_rad = 1e-20"),
+           "the stiffness must be one that holds every motion", "nothing holds the motion of clutch")
+
+
+def test_a_load_that_opens_the_only_contact_is_an_error(tmp_path):
+    """A disc held only by a one-sided stop, its mean load pushing it away: it drifts off, no steady state."""
+    disc = """
+[system]
+reference_frequency_Hz = 1.0
+[[inertia]]
+name = "disc"
+inertia_kg_m2 = 1.0
+[[contact]]
+name = "stop"
+between = ["disc", "ground"]
+gap_rad = 0.1
+side = 1
+stiffness_N_m_per_rad = 400.0
+[[load]]
+at = "disc"
+mean_N_m = MEAN
+[[load.order]]
+order = 1
+amplitude_N_m = 1.0
+"""
+    expect(tmp_path, disc.replace("MEAN", "-2.0"), "the mean load must be one the system can hold",
+           "the motion of stop is held only by a contact that the mean load opens")
+    s = load_system(write(tmp_path, disc.replace("MEAN", "2.0")))          # pressed against the stop: held
+    assert s.ndof == 1
+
+
+def test_a_second_chain_is_a_warning_and_a_free_rigid_body_is_normal(tmp_path):
+    two = GOOD + """
+[[inertia]]
+name = "fan"
+inertia_kg_m2 = 0.01
+
+[[inertia]]
+name = "hub"
+inertia_kg_m2 = 0.01
+
+[[shaft]]
+name = "belt"
+between = ["fan", "hub"]
+stiffness_N_m_per_rad = 50.0
+"""
+    f = write(tmp_path, two)
+    with pytest.warns(SystemFileWarning, match=rf"^{f}: the system is 2 separate chains \(engine, gear; fan, hub\)"):
+        s = load_system(f)
+    assert s.rigid_modes.shape[1] == 1                 # the fan and hub turn freely together
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")                 # the paper's driveline turns freely: no warning
+        paper = load_system(dl.REPO_ROOT / "data" / "paper" / "driveline.toml")
+    assert paper.rigid_modes.shape[1] == 1
+
+
+def test_names_shared_by_a_component_and_an_inertia_or_two_components(tmp_path):
+    expect(tmp_path, GOOD.replace('name = "clutch"', 'name = "gear"'),
+           "[[shaft]] 1 ('gear'), key 'name' must be different from every inertia's")
+    expect(tmp_path, GOOD.replace('name = "mesh"', 'name = "clutch"'),
+           "[[mesh]] 1 ('clutch'), key 'name' must be unique among shafts, meshes, contacts and clearances "
+           "(also the name of [[shaft]] 1 ('clutch'))")
+
+
+def test_a_file_that_cannot_be_read(tmp_path):
+    f = tmp_path / "latin1.toml"
+    f.write_bytes(GOOD.replace("test driveline", "caf\xe9").encode("latin-1"))
+    with pytest.raises(SystemFileError, match=rf"^{f}: must be UTF-8 text"):
+        load_system(f)
+    with pytest.raises(FileNotFoundError, match="it is a folder"):
+        load_system(tmp_path)
+    expect(tmp_path, GOOD.replace("[[shaft]]", "[system2]\nx = 1\n[[shaft]]"), "'system2' must be one of the tables")
