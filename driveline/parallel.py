@@ -11,18 +11,37 @@ them.
 The default number of local workers is the machine's cores
 (``os.cpu_count()``), or ``$DRIVELINE_WORKERS`` when set (``1`` runs in this
 process, with no pool).
+
+**Interrupts.** :func:`run` keeps only a few tasks in flight (twice the
+workers), so an interrupt has little queued work to cancel, and memory does
+not grow with the number of tasks. The pool of :func:`local_executor` is
+stopped, not drained, when its block ends by an exception (Ctrl-C, SIGTERM
+turned into an exception by the caller): queued tasks are cancelled and the
+workers terminated. Its workers ignore SIGINT (the terminal sends Ctrl-C to
+the whole process group; the parent decides) and exit by themselves when the
+parent process dies, even by SIGKILL.
 """
 
 from __future__ import annotations
 
 import os
-from concurrent.futures import Executor, ProcessPoolExecutor
+import signal
+import threading
+import time
+from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 from contextlib import contextmanager
 from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from . import _validate as _v
 
-__all__ = ["workers", "local_executor", "dask_executor", "run"]
+__all__ = ["workers", "local_executor", "dask_executor", "run", "SchedulerUnreachable"]
+
+#: seconds :func:`dask_executor` waits for a scheduler before it gives up
+CONNECT_TIMEOUT = 5.0
+
+
+class SchedulerUnreachable(ConnectionError):
+    """No Dask scheduler answered at the address given (the message names it)."""
 
 
 def workers() -> int:
@@ -37,19 +56,71 @@ def workers() -> int:
     return max(1, os.cpu_count() or 1)
 
 
+def _watch_parent(parent: int) -> None:
+    while True:
+        time.sleep(0.5)
+        if os.getppid() != parent:     # the parent died (even by SIGKILL): no orphan keeps computing
+            os._exit(1)
+
+
+def _worker_init(parent: int) -> None:
+    """Set up one pool worker: Ctrl-C is the parent's to handle, SIGTERM ends it, the parent's death too."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="driveline-parent-watch").start()
+
+
+def _stop(ex: ProcessPoolExecutor, grace: float = 2.0) -> None:
+    """Stop a pool now: cancel what is queued, terminate the workers (then kill what is left)."""
+    procs = list((getattr(ex, "_processes", None) or {}).values())
+    ex.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + grace
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
+
+
 @contextmanager
-def local_executor(max_workers: int | None = None) -> Iterator[Executor | None]:
-    """A local process pool (None, meaning this process, for one worker)."""
-    n = workers() if max_workers is None else _v.integer("max_workers", max_workers, 1)
+def local_executor(max_workers: int | None = None, name: str = "max_workers") -> Iterator[Executor | None]:
+    """A local process pool (None, meaning this process, for one worker).
+
+    Parameters
+    ----------
+    max_workers : int, optional
+        Worker processes; default :func:`workers`. One worker means no pool:
+        the block gets None and the tasks run in this process.
+    name : str
+        How the caller calls ``max_workers``, for the message of a bad value
+        (``"--workers"`` on the command line).
+
+    Yields
+    ------
+    ProcessPoolExecutor or None
+        When the block ends by an exception the pool is stopped at once
+        (queued tasks cancelled, workers terminated); otherwise it finishes
+        its tasks.
+    """
+    n = workers() if max_workers is None else _v.integer(name, max_workers, 1)
     if n == 1:
         yield None
         return
-    with ProcessPoolExecutor(n) as ex:
+    ex = ProcessPoolExecutor(n, initializer=_worker_init, initargs=(os.getpid(),))
+    try:
         yield ex
+    except BaseException:
+        _stop(ex)
+        raise
+    ex.shutdown(wait=True)
 
 
 @contextmanager
-def dask_executor(address: str | None = None, n_workers: int | None = None) -> Iterator[Executor]:
+def dask_executor(address: str | None = None, n_workers: int | None = None,
+                  timeout: float = CONNECT_TIMEOUT) -> Iterator[Executor]:
     """The executor of a Dask ``distributed`` cluster.
 
     Parameters
@@ -60,6 +131,8 @@ def dask_executor(address: str | None = None, n_workers: int | None = None) -> I
         processes (default :func:`workers`) for the duration of the block.
     n_workers : int, optional
         Workers of the local cluster (ignored with an address).
+    timeout : float
+        Seconds to wait for the scheduler at ``address``.
 
     Yields
     ------
@@ -68,13 +141,26 @@ def dask_executor(address: str | None = None, n_workers: int | None = None) -> I
         pure: Dask would otherwise hand back the stored result of an
         identical earlier call instead of computing it, as no other executor
         does (and a benchmark would time the lookup).
+
+    Raises
+    ------
+    SchedulerUnreachable
+        When no scheduler answers at ``address`` within ``timeout`` (the
+        message names the address).
     """
     from dask.distributed import Client, LocalCluster
 
     if address is not None:
         if not isinstance(address, str) or "://" not in address:
             _v.fail("address", "a scheduler address such as 'tcp://127.0.0.1:8786'", address)
-        with Client(address) as client:
+        timeout = _v.real("timeout", timeout, positive=True)
+        try:
+            client = Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as exc:
+            raise SchedulerUnreachable(f"no Dask scheduler answered at {address} within {timeout:g} s "
+                                       f"({type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ''})"
+                                       ) from None
+        with client:
             yield client.get_executor(pure=False)
         return
     n = workers() if n_workers is None else _v.integer("n_workers", n_workers, 1)
@@ -83,17 +169,33 @@ def dask_executor(address: str | None = None, n_workers: int | None = None) -> I
         yield client.get_executor(pure=False)
 
 
+def _capacity(executor: Executor) -> int:
+    """How many tasks an executor runs at once (its workers, or the threads of a Dask cluster)."""
+    n = getattr(executor, "_max_workers", None)
+    if isinstance(n, int) and n > 0:
+        return n
+    client = getattr(executor, "_client", None)
+    if client is not None:
+        try:
+            return max(1, sum(client.nthreads().values()))
+        except Exception:  # noqa: BLE001 - an estimate only
+            pass
+    return max(1, os.cpu_count() or 1)
+
+
 def run(fn: Callable[..., Any], tasks: Sequence[tuple] | Iterable[tuple], executor: Executor | None = None,
         progress: Callable[[int, int], None] | None = None, cost: Sequence[float] | None = None,
-        on_result: Callable[[int, Any], None] | None = None) -> list[Any]:
+        on_result: Callable[[int, Any], None] | None = None, *, total: int | None = None,
+        collect: bool = True, in_flight: int | None = None) -> list[Any]:
     """``[fn(*t) for t in tasks]``, through ``executor`` when one is given.
 
     Parameters
     ----------
     fn : callable
         A module-level function (it is sent to the workers by reference).
-    tasks : sequence of tuples
-        The arguments of each call.
+    tasks : sequence or iterable of tuples
+        The arguments of each call; an iterable is consumed as the tasks are
+        started (a large grid need not exist as a list).
     executor : concurrent.futures.Executor, optional
         Anything with ``submit`` (a process pool, a Dask client's executor);
         default: this process, in order.
@@ -106,33 +208,73 @@ def run(fn: Callable[..., Any], tasks: Sequence[tuple] | Iterable[tuple], execut
     on_result : callable, optional
         Called with (index of the task, its result) as each result arrives,
         before ``progress`` (to write it at once, for example).
+    total : int, optional
+        The number of tasks, for ``progress`` when ``tasks`` has no length.
+    collect : bool
+        Keep the results and return them; False returns an empty list (the
+        results go to ``on_result`` only, memory stays bounded).
+    in_flight : int, optional
+        Tasks submitted and not finished at any time (default twice the
+        executor's workers).
 
     Returns
     -------
     list
-        The results, in the order of ``tasks``.
-    """
-    tasks = list(tasks)
-    out: list[Any] = [None] * len(tasks)
-    if cost is not None and len(cost) != len(tasks):
-        _v.fail("cost", f"one estimate per task ({len(tasks)})", f"{len(cost)} estimates")
-    order = range(len(tasks)) if cost is None else sorted(range(len(tasks)), key=lambda i: -cost[i])
-    if executor is None:
-        for done, i in enumerate(order, start=1):
-            out[i] = fn(*tasks[i])
-            if on_result is not None:
-                on_result(i, out[i])
-            if progress is not None:
-                progress(done, len(tasks))
-        return out
-    futures = {executor.submit(fn, *tasks[i]): i for i in order}
-    from concurrent.futures import as_completed
+        The results, in the order of ``tasks`` (empty with ``collect=False``).
 
-    for done, f in enumerate(as_completed(futures), start=1):
-        i = futures[f]
-        out[i] = f.result()
+    Notes
+    -----
+    An exception (a task's, or an interrupt) cancels the tasks still queued
+    and is raised; the tasks already running finish or are stopped by the
+    executor's owner (:func:`local_executor` stops its pool).
+    """
+    if cost is not None:
+        tasks = list(tasks)
+        if len(cost) != len(tasks):
+            _v.fail("cost", f"one estimate per task ({len(tasks)})", f"{len(cost)} estimates")
+        order = sorted(range(len(tasks)), key=lambda i: -cost[i])
+        items: Iterable[tuple[int, tuple]] = ((i, tasks[i]) for i in order)
+    else:
+        items = enumerate(tasks)
+    n = total if total is not None else (len(tasks) if hasattr(tasks, "__len__") else 0)
+    out: dict[int, Any] = {}
+
+    def take(i: int, result: Any, done: int) -> None:
+        if collect:
+            out[i] = result
         if on_result is not None:
-            on_result(i, out[i])
+            on_result(i, result)
         if progress is not None:
-            progress(done, len(tasks))
-    return out
+            progress(done, max(n, done))
+
+    done = 0
+    if executor is None:
+        for i, t in items:
+            done += 1
+            take(i, fn(*t), done)
+    else:
+        window = in_flight if in_flight is not None else 2 * _capacity(executor)
+        window = _v.integer("in_flight", window, 1)
+        it = iter(items)
+        pending: dict[Any, int] = {}
+
+        def fill() -> None:
+            for i, t in it:
+                pending[executor.submit(fn, *t)] = i
+                if len(pending) >= window:
+                    return
+
+        try:
+            fill()
+            while pending:
+                finished, _ = wait(list(pending), return_when=FIRST_COMPLETED)
+                for f in sorted(finished, key=lambda f: pending[f]):
+                    i = pending.pop(f)
+                    done += 1
+                    take(i, f.result(), done)
+                fill()
+        except BaseException:
+            for f in pending:
+                f.cancel()
+            raise
+    return [out[i] for i in sorted(out)] if collect else []
