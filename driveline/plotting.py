@@ -760,9 +760,20 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
                points: list[tuple[float, float, str]] | None = None, title: str = "") -> Figure:
     """A rattle map: the impact regime of every grid point (colours) and the rattle index (contours, W);
     one panel per value of the third axis when the map varies both the amplitude and the mean torque.
+    A point without a steady state (regime ``"failed"``) is drawn as a hatched cell.
 
     ``points``: (x, y, label) markers such as the paper's operating points.
     """
+    import matplotlib.patches as mpatches
+
+    def edges(v: np.ndarray) -> np.ndarray:
+        """The cell edges around sorted grid values (half-way between neighbours)."""
+        if len(v) == 1:
+            h = 0.05 * abs(v[0]) or 0.5
+            return np.array([v[0] - h, v[0] + h])
+        mid = 0.5 * (v[1:] + v[:-1])
+        return np.concatenate([[v[0] - (mid[0] - v[0])], mid, [v[-1] + (v[-1] - mid[-1])]])
+
     use_book_style()
     amp = next(c for c in frame.columns if c.startswith("amplitude_"))
     mean = next(c for c in frame.columns if c.startswith("mean_"))
@@ -786,7 +797,12 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
         ax.pcolormesh(xs, ys, Z, cmap=cmap, vmin=-0.5, vmax=len(REGIME_COLORS) - 0.5, shading="nearest")
         bad = d[~d["success"].astype(bool)]
         if len(bad):
-            ax.plot(bad[x], bad[y], "kx", ms=5, label="no steady state")
+            ex, ey = edges(xs), edges(ys)
+            for k, r in enumerate(bad.itertuples()):
+                i, j = np.searchsorted(ys, getattr(r, y)), np.searchsorted(xs, getattr(r, x))
+                ax.add_patch(mpatches.Rectangle((ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i], fill=False,
+                                                hatch="////", edgecolor="0.35", lw=0.0,
+                                                label="failed (no steady state)" if k == 0 else None))
         pos = RI[np.isfinite(RI) & (RI > 0)]
         if pos.size and len(xs) > 1 and len(ys) > 1:
             # three decades below the largest: lower levels only trace the edge of the impact region

@@ -25,20 +25,36 @@ they are interpolated between the integration steps.
 
 Each row of the grid (one torque, every frequency) is one sweep, started
 point by point from the previous frequency; rows are independent and run
-through any ``concurrent.futures.Executor`` (:mod:`driveline.parallel`). A
-map written to a CSV file is extended row by row, so an interrupted map
-resumes from what it has written.
+through any ``concurrent.futures.Executor`` (:mod:`driveline.parallel`).
+
+**A point that fails** (no steady state within the solver's budget, or an
+error of the solver) is solved once more with more settling periods and
+iterations (:data:`RETRY`); what still fails is kept in the table as regime
+``"failed"`` with NaN figures and its solver's message, and the map goes on.
+
+**A map written to a CSV file** is planned first (:func:`plan_map`: the grid
+as the specs of its axes, its size, every argument checked, nothing
+computed), then extended row by row: each finished row is appended to a
+journal ``<stem>.partial.csv`` in one write, beside the settings
+``<stem>.json`` (the axes' specs and a hash of grid and system, never the
+grid's points). An interrupted map (Ctrl-C, SIGTERM, a crash) resumes from
+the journal; a journal cut mid-row (a power loss) is recovered to its last
+complete row. The CSV of the map is written once, when every row is done.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import hashlib
+import io
+import itertools
 import json
+import math
+import os
 import time
 from contextlib import nullcontext
 from pathlib import Path
-from typing import Any, Callable, Sequence
+from typing import Any, Callable, Iterator, Sequence
 
 import numpy as np
 import pandas as pd
@@ -48,11 +64,19 @@ from . import exact, ns, parallel
 from .assembly import AssembledSystem, Assembly
 from .response import classify_regime
 
-__all__ = ["METHODS", "RATTLE_INDEX", "impacts", "rattle_index", "point_row", "rattle_map", "MapResult",
+__all__ = ["METHODS", "RATTLE_INDEX", "RETRY", "FAILED", "impacts", "rattle_index", "point_row", "rattle_map",
+           "MapResult", "MapPlan", "MapInterrupted", "Axis", "plan_map", "run_map", "time_point", "journal_rows",
            "grid_axis", "omega_bar_of_speed"]
 
 #: the solvers a map may use ("auto": exact when every law is piecewise linear, else ns)
 METHODS = ("auto", "exact", "ns")
+
+#: the regime of a point without a steady state (after the retry)
+FAILED = "failed"
+
+#: the solver settings of the one retry of a failed point: more settling periods and iterations
+RETRY = {"exact": {"settle_periods": 50, "max_iter": 90},
+         "ns": {"max_shooting": 36, "max_periods": 9000}}
 
 RATTLE_INDEX = ("RI = (1/T) sum_impacts 1/2 m_e v_i^2 [W]: the mean power of the relative motion "
                 "brought into the contacts of the map's clearance (this book's definition)")
@@ -103,7 +127,8 @@ def rattle_index(solution: Any, element: int | None = None) -> float:
 
 def point_row(solution: Any, element: int | None = None) -> dict[str, Any]:
     """One map point on a clearance element (default the system's first backlash): the regime,
-    impacts per period, the peak |force|, the rattle index, the largest approach velocity."""
+    impacts per period, the peak |force|, the rattle index, the largest approach velocity
+    (regime ``"failed"`` and NaN figures without a steady state)."""
     system = solution.system
     i = system.regime_element if element is None else element
     out: dict[str, Any] = {}
@@ -117,9 +142,15 @@ def point_row(solution: Any, element: int | None = None) -> dict[str, Any]:
                "peak_force": float(np.abs(F).max()), "rattle_index_W": rattle_index(solution, i),
                "max_impact_velocity": float(v.max()) if v.size else 0.0}
     else:
-        out = {"regime": "", "impacts_per_period": np.nan, "peak_force": np.nan, "rattle_index_W": np.nan,
-               "max_impact_velocity": np.nan}
+        out = _failed_figures()
     return {**out, "success": bool(solution.success), "message": str(solution.message)}
+
+
+def _failed_figures() -> dict[str, Any]:
+    return {"regime": FAILED, "impacts_per_period": np.nan, "peak_force": np.nan, "rattle_index_W": np.nan,
+            "max_impact_velocity": np.nan}
+
+
 
 
 def omega_bar_of_speed(assembly: Assembly, speed_rpm: np.ndarray) -> np.ndarray:
@@ -130,53 +161,315 @@ def omega_bar_of_speed(assembly: Assembly, speed_rpm: np.ndarray) -> np.ndarray:
     return assembly.firing_per_rev * np.asarray(speed_rpm, dtype=float) / 60.0 / assembly.reference_frequency
 
 
+@dataclasses.dataclass(frozen=True)
+class Axis:
+    """One axis of a map's grid: ``n`` values from ``lo`` to ``hi``, both included (``"lo:hi:n"``), or the
+    values given.
+
+    Only the spec is kept: an axis of a million values is three numbers until
+    a row asks for one of them (:meth:`value`, equal to ``np.linspace``'s).
+    """
+
+    name: str
+    lo: float
+    hi: float
+    n: int
+    given: tuple[float, ...] | None = None
+
+    @classmethod
+    def parse(cls, name: str, spec: "str | Sequence[float] | Axis") -> "Axis":
+        """An axis from ``"lo:hi:n"`` or a sequence of distinct finite values (a ``ValueError`` naming ``name``)."""
+        if isinstance(spec, Axis):
+            return spec
+        if isinstance(spec, str):
+            what = "'lo:hi:n' (n values from lo to hi, both included)"
+            parts = spec.split(":")
+            if len(parts) != 3:
+                _v.fail(name, what, spec)
+            try:
+                lo, hi, nf = (float(x) for x in parts)
+            except ValueError:
+                _v.fail(name, what + " with three numbers", spec)
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                _v.fail(name, "'lo:hi:n' with finite lo and hi", spec)
+            if not math.isfinite(nf) or nf != int(nf) or nf < 1:
+                _v.fail(name, "'lo:hi:n' with a count n that is an integer >= 1", spec)
+            n = int(nf)
+            if n > 1 and not hi > lo:
+                _v.fail(name, "'lo:hi:n' with lo < hi (or n = 1)", spec)
+            if n == 1 and hi < lo:
+                _v.fail(name, "'lo:hi:n' with lo <= hi", spec)
+            return cls(name, lo, hi if n > 1 else lo, n)
+        try:
+            arr = np.asarray(spec, dtype=float).ravel()
+        except (TypeError, ValueError):
+            _v.fail(name, "'lo:hi:n' or a non-empty list of finite values", spec)
+        if arr.size == 0 or not np.all(np.isfinite(arr)):
+            _v.fail(name, "'lo:hi:n' or a non-empty list of finite values", spec)
+        if np.unique(arr).size != arr.size:
+            _v.fail(name, "a list of distinct values", spec, "each grid point once")
+        return cls(name, float(arr.min()), float(arr.max()), int(arr.size), tuple(float(x) for x in arr))
+
+    def __len__(self) -> int:
+        return self.n
+
+    def value(self, i: int) -> float:
+        """The i-th value (as ``np.linspace(lo, hi, n)[i]``, bit for bit)."""
+        if self.given is not None:
+            return self.given[i]
+        if self.n == 1 or i == 0:
+            return self.lo
+        if i == self.n - 1:
+            return self.hi
+        return float(np.float64(i) * ((self.hi - self.lo) / (self.n - 1)) + self.lo)
+
+    def values(self) -> np.ndarray:
+        """Every value (an array of ``n``)."""
+        if self.given is not None:
+            return np.array(self.given)
+        return np.linspace(self.lo, self.hi, self.n) if self.n > 1 else np.array([self.lo])
+
+    def spec(self) -> dict[str, Any]:
+        """What the settings file stores: ``lo``, ``hi``, ``n``, or the values given."""
+        if self.given is not None:
+            return {"values": list(self.given)}
+        return {"lo": self.lo, "hi": self.hi, "n": self.n}
+
+
 def grid_axis(name: str, spec: str | Sequence[float] | None) -> np.ndarray | None:
     """An axis from ``"lo:hi:n"`` (n equally spaced values, both ends included) or a sequence."""
-    if spec is None:
-        return None
-    if isinstance(spec, str):
-        parts = spec.split(":")
-        try:
-            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
-        except (ValueError, IndexError):
-            _v.fail(name, "'lo:hi:n' (n values from lo to hi) or a list of values", spec)
-        if len(parts) != 3 or n < 1 or not hi >= lo:
-            _v.fail(name, "'lo:hi:n' with hi >= lo and n >= 1", spec)
-        return np.linspace(lo, hi, n) if n > 1 else np.array([lo])
-    arr = np.asarray(spec, dtype=float).ravel()
-    if arr.size == 0 or not np.all(np.isfinite(arr)):
-        _v.fail(name, "a non-empty list of finite values", spec)
-    return arr
+    return None if spec is None else Axis.parse(name, spec).values()
 
 
 def _method_for(system: AssembledSystem, method: str) -> str:
     method = _v.choice("method", method, METHODS)
-    if method != "auto":
-        return method
-    try:
-        for e in system.elements:
+    smooth = []
+    for e in system.elements:
+        try:
             e.law.pieces()
-        return "exact"
-    except ValueError:
-        return "ns"
+        except ValueError:
+            smooth.append(e)
+    if method == "auto":
+        return "ns" if smooth else "exact"
+    if method == "exact" and smooth:
+        _v.fail("method", "'auto' or 'ns' for this system ('exact' needs every law piecewise linear: model "
+                "\"exact\" or a contact)", method, f"{smooth[0].name!r} has {type(smooth[0].law).__name__}")
+    return method
+
+
+def _solve(system: AssembledSystem, omega_bar: float, y0: np.ndarray | None, method: str,
+           retry: bool = False) -> Any:
+    """One steady state (with the budget of :data:`RETRY` on the retry)."""
+    kw = RETRY[method] if retry else {}
+    if method == "exact":
+        return exact.steady_state(system, omega_bar, y0=y0, **kw)
+    return ns.steady_state(system, omega_bar, y0=y0, **kw)
+
+
+def _start_state(solution: Any, method: str) -> np.ndarray:
+    """The state a sweep starts its next frequency from (as :func:`exact.sweep` and :func:`ns.sweep`)."""
+    return solution.y0 if method == "exact" else np.concatenate([solution.y[:, 0]])
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def _point(system: AssembledSystem, w: float, y0: np.ndarray | None, method: str,
+           element: int) -> tuple[dict[str, Any], np.ndarray | None]:
+    """One map point: solved as the sweeps do, then once more with more settling periods and iterations."""
+    tries = [(y0, False)]
+    if method == "exact" and y0 is not None:
+        tries.append((None, False))          # as exact.sweep: a fresh start from the linear guess
+    tries.append((y0, True))                 # the retry
+    first, msg = "", ""
+    for start, retry in tries:
+        try:
+            r = _solve(system, w, start, method, retry)
+            row = point_row(r, element) if r.success else None
+            msg = _one_line(r.message)
+        except Exception as exc:  # noqa: BLE001 - a solver's error fails one point, not the map
+            row, msg = None, _one_line(f"{type(exc).__name__}: {exc}")
+        if row is not None:
+            if retry:
+                row["message"] = (f"{msg} (on the retry with more settling periods and iterations; the first "
+                                  f"attempt: {first})")
+            return row, _start_state(r, method)
+        first = first or msg
+    return {**_failed_figures(), "success": False,
+            "message": f"{msg} (after a retry with more settling periods and iterations; the first attempt: "
+                       f"{first})"}, None
 
 
 def _row_task(assembly: Assembly, mean: float | None, amplitude: float | None, order: int | None,
               at: str | None, omega_bars: np.ndarray, method: str, element: int) -> list[dict[str, Any]]:
-    """One row of the map: a sweep up the frequencies at one torque."""
+    """One row of the map: a sweep up the frequencies at one torque, each point from the previous one."""
     a = assembly.with_load(mean=mean, amplitude=amplitude, order=order, at=at)
     system = a.build()
-    if method == "exact":
-        sw = exact.sweep(system, omega_bars, direction="up")
-    else:
-        sw = ns.sweep(system, omega_bars, direction="up")
     ld = a.loads[0] if at is None else next(x for x in a.loads if x.at == at)
     k = order if order is not None else min(ld.orders, default=1)
-    rows = []
-    for p in sorted(sw.points, key=lambda q: q.omega_bar):
-        rows.append({"omega_bar": float(p.omega_bar), "mean": ld.mean,
-                     "amplitude": float(abs(ld.orders.get(k, 0.0))), **point_row(p, element)})
+    amp = float(abs(ld.orders.get(k, 0.0)))
+    rows, y0 = [], None
+    for w in np.sort(np.asarray(omega_bars, dtype=float)):
+        row, start = _point(system, float(w), y0, method, element)
+        if start is not None:
+            y0 = start
+        rows.append({"omega_bar": float(w), "mean": float(ld.mean), "amplitude": amp, **row})
     return rows
+
+
+def _row_job(r: int, *args: Any) -> tuple[int, list[dict[str, Any]]]:
+    return r, _row_task(*args)
+
+
+def _spec_hash(settings: dict[str, Any]) -> str:
+    return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def _where(assembly: Assembly) -> str:
+    return assembly.source or f"the assembly {assembly.name!r}"
+
+
+@dataclasses.dataclass(frozen=True)
+class MapPlan:
+    """A rattle map before it is computed: the checked arguments, the grid as axes, its size.
+
+    Made by :func:`plan_map`; :func:`run_map` computes it. Rows are the
+    torques (every mean times every amplitude), each a sweep over the
+    frequency axis.
+    """
+
+    assembly: Assembly
+    frequency: Axis
+    amplitude: Axis | None
+    mean: Axis | None
+    order: int | None
+    at: str | None
+    load_at: str
+    method: str
+    element: int
+    element_name: str
+    settings: dict[str, Any]
+    key: str
+
+    @property
+    def n_rows(self) -> int:
+        return (len(self.mean) if self.mean is not None else 1) * (len(self.amplitude) if self.amplitude else 1)
+
+    @property
+    def n_points(self) -> int:
+        return self.n_rows * len(self.frequency)
+
+    def omega_bars(self) -> np.ndarray:
+        """The frequency axis as omega_bar."""
+        v = self.frequency.values()
+        return v if self.frequency.name == "omega_bar" else omega_bar_of_speed(self.assembly, v)
+
+    def row(self, r: int) -> tuple[float | None, float | None]:
+        """(mean, amplitude) of row ``r``: the means outer, the amplitudes inner (None: the file's)."""
+        na = len(self.amplitude) if self.amplitude is not None else 1
+        m = None if self.mean is None else self.mean.value(r // na)
+        a = None if self.amplitude is None else self.amplitude.value(r % na)
+        return m, a
+
+    def describe(self) -> str:
+        """``"12 points (4 speed_rpm x 3 amplitude, 3 rows)"``."""
+        axes = [a for a in (self.frequency, self.mean, self.amplitude) if a is not None]
+        return (f"{self.n_points} points (" + " x ".join(f"{len(a)} {a.name}" for a in axes)
+                + f", {self.n_rows} row{'s' * (self.n_rows != 1)})")
+
+
+def plan_map(assembly: Assembly, omega_bar: str | Sequence[float] | None = None,
+             speed_rpm: str | Sequence[float] | None = None, amplitude: str | Sequence[float] | None = None,
+             mean: str | Sequence[float] | None = None, order: int | None = None, at: str | None = None,
+             element: str | None = None, method: str = "auto", max_points: int | None = None) -> MapPlan:
+    """Check the arguments of a rattle map and size its grid, computing nothing (see :func:`rattle_map`).
+
+    The axes may be ``"lo:hi:n"`` specs: the grid is never built as a list,
+    so a grid too large is refused (``max_points``) at once.
+
+    Raises
+    ------
+    ValueError
+        Naming the argument, what is valid and the value (the system's file
+        for what the system lacks).
+    """
+    if not isinstance(assembly, Assembly):
+        _v.fail("assembly", "a dl.Assembly (dl.systemfile.load_assembly(file))", type(assembly).__name__)
+    where = _where(assembly)
+    if not assembly.loads:
+        _v.fail(f"{where}: [[load]]", "given at least once (the map varies a load's torque)", "none")
+    if (omega_bar is None) == (speed_rpm is None):
+        _v.fail("omega_bar and speed_rpm", "exactly one of them (the frequency axis)", (omega_bar, speed_rpm))
+    if amplitude is None and mean is None:
+        _v.fail("amplitude and mean", "at least one of them (the torque axis)", None)
+    freq = Axis.parse("omega_bar", omega_bar) if speed_rpm is None else Axis.parse("speed_rpm", speed_rpm)
+    if not freq.lo > 0:
+        _v.fail(freq.name, "positive " + ("frequencies" if freq.name == "omega_bar" else "engine speeds"),
+                freq.lo if freq.given is None else list(freq.given))
+    if freq.name == "speed_rpm":
+        omega_bar_of_speed(assembly, np.array([freq.lo]))       # needs firing_per_rev
+    amps = None if amplitude is None else Axis.parse("amplitude", amplitude)
+    means = None if mean is None else Axis.parse("mean", mean)
+    if amps is not None and amps.lo < 0:
+        _v.fail("amplitude", "amplitudes >= 0", amps.lo if amps.given is None else list(amps.given))
+    if order is not None:
+        order = _v.integer("order", order, 1, hint="an order multiplies the excitation frequency")
+    loads = ", ".join(ld.at for ld in assembly.loads)
+    ld = assembly.loads[0] if at is None else next((x for x in assembly.loads if x.at == at), None)
+    if ld is None:
+        _v.fail("at", f"the name of an inertia with a load ({loads})", at)
+    if order is not None and amps is None and order not in ld.orders:
+        _v.fail("order", "an order of the load (" + ", ".join(map(str, sorted(ld.orders))) + ") when only the "
+                "mean is varied", order)
+    system = assembly.build()
+    gaps = [j for j, el in enumerate(system.elements) if el.law.half_gap is not None]
+    if not gaps:
+        _v.fail(f"{where}: [[mesh]] or [[clearance]]", "given (a backlash for the map to follow)", "none",
+                "a contact alone does not rattle")
+    if element is None:
+        ie = gaps[0]
+    else:
+        ie = next((j for j in gaps if system.elements[j].name == element), None)
+        if ie is None:
+            _v.fail("element", "the name of a mesh or clearance (" + ", ".join(system.elements[j].name
+                    for j in gaps) + ")", element)
+    meth = _method_for(system, method)
+    n_rows = (len(means) if means is not None else 1) * (len(amps) if amps is not None else 1)
+    n_points = n_rows * len(freq)
+    if max_points is not None:
+        max_points = _v.integer("max_points", max_points, 1)
+        if n_points > max_points:
+            axes = " x ".join(f"{len(a)} {a.name}" for a in (freq, means, amps) if a is not None)
+            _v.fail("the grid", f"at most max_points = {max_points} points", f"{n_points} points ({axes})",
+                    "give a coarser grid, or a larger max_points")
+    settings = {"format": 2, "system": assembly.name, "source": assembly.source,
+                "assembly": repr(dataclasses.replace(assembly, source="")),
+                "omega_bar": freq.spec() if freq.name == "omega_bar" else None,
+                "speed_rpm": freq.spec() if freq.name == "speed_rpm" else None,
+                "amplitude": None if amps is None else amps.spec(), "mean": None if means is None else means.spec(),
+                "order": order, "at": ld.at, "method": meth, "element": system.elements[ie].name,
+                "points": n_points, "rows": n_rows, "retry": RETRY[meth], "rattle_index": RATTLE_INDEX}
+    key = _spec_hash({k: v for k, v in settings.items() if k != "source"})   # a file moved still resumes
+    return MapPlan(assembly, freq, amps, means, order, at, ld.at, meth, ie, system.elements[ie].name, settings, key)
+
+
+def time_point(plan: MapPlan) -> tuple[float, float]:
+    """Seconds of one point of the grid solved in this process: the basis of the command's estimate.
+
+    The point is the middle frequency at the last torque of the grid (the
+    largest, where impacts make a point dearest). Returns the seconds of a
+    first solve (which loads the compiled kernels, as every new worker
+    process does) and of a second one.
+    """
+    m, a = plan.row(plan.n_rows - 1)
+    system = plan.assembly.with_load(mean=m, amplitude=a, order=plan.order, at=plan.at).build()
+    w = float(np.sort(plan.omega_bars())[len(plan.frequency) // 2])
+    t0 = time.perf_counter()
+    _solve(system, w, None, plan.method)
+    t1 = time.perf_counter()
+    _solve(system, w, None, plan.method)
+    return t1 - t0, time.perf_counter() - t1
 
 
 @dataclasses.dataclass
@@ -187,15 +480,16 @@ class MapResult:
     ----------
     frame : DataFrame
         One row per grid point: ``omega_bar``, ``frequency_Hz``, (``speed_rpm``),
-        ``amplitude_<unit>``, ``mean_<unit>``, ``regime``, ``impacts_per_period``,
+        ``amplitude_<unit>``, ``mean_<unit>``, ``regime`` (``"failed"`` without a
+        steady state, then NaN figures), ``impacts_per_period``,
         ``peak_force_<unit>``, ``rattle_index_W``, ``max_impact_velocity_<unit>_per_s``,
         ``success``, ``message``.
     settings : dict
-        The grid, the method, the system, the rattle index's definition.
+        The grid (the specs of its axes), the method, the system, the rattle index's definition.
     elapsed : float
         Wall time [s] of the rows computed in this call.
     computed, resumed : int
-        Rows computed now and rows read back from the CSV file.
+        Rows computed now and rows read back from the journal.
     """
 
     frame: pd.DataFrame
@@ -209,30 +503,124 @@ class MapResult:
         return bool(self.frame["success"].all())
 
     @property
+    def failed(self) -> int:
+        """Points without a steady state (after the retry)."""
+        return int((~self.frame["success"].astype(bool)).sum())
+
+    @property
     def message(self) -> str:
-        bad = int((~self.frame["success"].astype(bool)).sum())
-        return "every point reached a steady state" if not bad else f"{bad} points did not reach a steady state"
+        bad = self.failed
+        return ("every point reached a steady state" if not bad else
+                f"{bad} of {len(self.frame)} points did not reach a steady state (regime {FAILED!r}, also after a "
+                "retry with more settling periods and iterations)")
 
 
-def _spec_hash(settings: dict[str, Any]) -> str:
-    return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
+class MapInterrupted(KeyboardInterrupt):
+    """A map stopped by an interrupt (Ctrl-C, or SIGTERM turned into one): every finished row is in the
+    journal, and a rerun resumes from it.
+
+    Attributes
+    ----------
+    kept, total : int
+        Rows in the journal and rows of the grid.
+    journal : Path or None
+        The journal (None for a map without a CSV file: nothing is kept).
+    """
+
+    def __init__(self, kept: int, total: int, journal: Path | None) -> None:
+        self.kept, self.total, self.journal = kept, total, journal
+        super().__init__(f"interrupted; {kept} of {total} rows kept, rerun to resume" if journal is not None
+                         else f"interrupted after {kept} of {total} rows (no CSV file: nothing kept)")
 
 
-def rattle_map(assembly: Assembly, omega_bar: Sequence[float] | None = None,
-               speed_rpm: Sequence[float] | None = None, amplitude: Sequence[float] | None = None,
-               mean: Sequence[float] | None = None, order: int | None = None, at: str | None = None,
+def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv: str | Path | None = None,
+            progress: Callable[[int, int], None] | None = None) -> MapResult:
+    """Compute a planned map (:func:`plan_map`); the arguments as :func:`rattle_map`'s.
+
+    Raises
+    ------
+    MapInterrupted
+        On an interrupt (a ``KeyboardInterrupt``): the pool is stopped, the
+        finished rows are in the journal.
+    """
+    if workers is not None:
+        workers = _v.integer("workers", workers, 1)
+    path = Path(csv) if csv is not None else None
+    w = plan.omega_bars()
+    done: set[int] = set()
+    kept: dict[int, list[dict]] = {}
+    journal = None
+    if path is not None:
+        journal, meta = _journal(path), path.with_suffix(".json")
+        if journal.exists():
+            _check_key(plan, path)
+            done = _recover(journal, plan)
+        else:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            _write_atomic(meta, json.dumps({"key": plan.key, "settings": plan.settings}, indent=1, default=str))
+    n_todo = plan.n_rows - len(done)
+    written = 0
+
+    def tasks() -> Iterator[tuple]:
+        for r in range(plan.n_rows):
+            if r not in done:
+                yield (r, plan.assembly, *plan.row(r), plan.order, plan.at, w, plan.method, plan.element)
+
+    def write(_: int, result: tuple[int, list[dict]]) -> None:
+        nonlocal written
+        r, rows = result
+        if journal is not None:
+            _append(journal, r, rows)
+        else:
+            kept[r] = rows
+        written += 1
+
+    def tick(n: int, _: int) -> None:
+        if progress is not None:
+            progress(len(w) * (len(done) + n), plan.n_points)
+
+    t0 = time.perf_counter()
+    try:
+        if n_todo:
+            if executor is None:
+                n = parallel.workers() if workers is None else workers
+                ctx = parallel.local_executor(min(n, n_todo), name="workers")
+            else:
+                ctx = nullcontext(executor)
+            with ctx as ex:
+                # rows are written as they finish, and few are queued: an interrupt loses no finished row
+                parallel.run(_row_job, tasks(), ex, progress=tick, on_result=write, total=n_todo, collect=False)
+    except KeyboardInterrupt:
+        raise MapInterrupted(len(done) + written, plan.n_rows, journal) from None
+    elapsed = time.perf_counter() - t0
+    if journal is not None:
+        frame = _frame(plan, _read_journal(journal))
+        tmp = path.with_suffix(".csv.tmp")
+        frame.to_csv(tmp, index=False, float_format="%.10g")
+        tmp.replace(path)
+        journal.unlink(missing_ok=True)
+    else:
+        frame = _frame(plan, pd.DataFrame([p for r in range(plan.n_rows) for p in kept[r]]))
+    return MapResult(frame, plan.settings, elapsed, n_todo, len(done))
+
+
+def rattle_map(assembly: Assembly, omega_bar: str | Sequence[float] | None = None,
+               speed_rpm: str | Sequence[float] | None = None, amplitude: str | Sequence[float] | None = None,
+               mean: str | Sequence[float] | None = None, order: int | None = None, at: str | None = None,
                element: str | None = None, method: str = "auto", executor: Any = None, workers: int | None = None,
-               csv: str | Path | None = None, progress: Callable[[int, int], None] | None = None) -> MapResult:
+               csv: str | Path | None = None, progress: Callable[[int, int], None] | None = None,
+               max_points: int | None = None) -> MapResult:
     """The rattle map of an assembly over frequency and torque.
 
     Parameters
     ----------
     assembly : Assembly
         The system (:func:`driveline.systemfile.load_assembly` reads one from a file).
-    omega_bar, speed_rpm : sequence of float
+    omega_bar, speed_rpm : sequence of float or str
         The frequency axis: omega_bar, or engine speeds [rpm] (needs the
-        assembly's ``firing_per_rev``); exactly one.
-    amplitude, mean : sequence of float, optional
+        assembly's ``firing_per_rev``); exactly one. A sequence of distinct
+        values, or ``"lo:hi:n"`` (n values, both ends included).
+    amplitude, mean : sequence of float or str, optional
         The torque axes [N m, or N on a mass]: the amplitude of ``order`` and
         the mean of the load ``at`` (default its first load and lowest order);
         at least one. With both, the grid is their product.
@@ -245,118 +633,150 @@ def rattle_map(assembly: Assembly, omega_bar: Sequence[float] | None = None,
     executor : concurrent.futures.Executor, optional
         Where the rows run (a Dask client's ``get_executor()``); default a
         local pool of ``workers`` processes.
+    workers : int, optional
+        Local worker processes when no executor is given (default
+        :func:`driveline.parallel.workers`; never more than the rows to
+        compute); 1 computes in this process, with no pool.
     csv : path, optional
-        Write the map there when it is complete, its grid and settings in
+        Write the map there when it is complete, its settings in
         ``<stem>.json``; while it runs, each finished row is appended to
         ``<stem>.partial.csv``, and a map interrupted is resumed from that file
-        (its rows are read, not recomputed). A partial file of another grid or
-        system is an error.
+        (its rows are read, not recomputed; a row cut short is dropped). A
+        partial file of another grid or system is an error.
     progress : callable, optional
         Called with (points done, points in all) after each row.
+    max_points : int, optional
+        Refuse a grid of more points (default: no limit).
 
     Returns
     -------
     MapResult
+        Points that failed also after the retry (:data:`RETRY`) have regime
+        ``"failed"``; :attr:`MapResult.success` says whether there are any.
+
+    Raises
+    ------
+    MapInterrupted
+        On Ctrl-C (a ``KeyboardInterrupt``), after every finished row is written.
     """
-    if not isinstance(assembly, Assembly):
-        _v.fail("assembly", "a dl.Assembly (dl.systemfile.load_assembly(file))", type(assembly).__name__)
-    if (omega_bar is None) == (speed_rpm is None):
-        _v.fail("omega_bar and speed_rpm", "exactly one of them (the frequency axis)", (omega_bar, speed_rpm))
-    if amplitude is None and mean is None:
-        _v.fail("amplitude and mean", "at least one of them (the torque axis)", None)
-    speeds = None if speed_rpm is None else grid_axis("speed_rpm", speed_rpm)
-    w = grid_axis("omega_bar", omega_bar) if speeds is None else omega_bar_of_speed(assembly, speeds)
-    if np.any(w <= 0):
-        _v.fail("omega_bar", "positive frequencies", w)
-    amps = grid_axis("amplitude", amplitude)
-    means = grid_axis("mean", mean)
-    if amps is not None and np.any(amps < 0):
-        _v.fail("amplitude", "amplitudes >= 0", amps)
-    system = assembly.build()
-    gaps = [j for j, el in enumerate(system.elements) if el.law.half_gap is not None]
-    if not gaps:
-        _v.fail("assembly", "a system with a backlash (a mesh or a clearance) to rattle", assembly.name)
-    if element is None:
-        ie = gaps[0]
-    else:
-        ie = next((j for j in gaps if system.elements[j].name == element), None)
-        if ie is None:
-            _v.fail("element", "the name of a mesh or clearance (" + ", ".join(system.elements[j].name
-                    for j in gaps) + ")", element)
-    meth = _method_for(system, method)
-    ld = assembly.loads[0] if at is None else next((x for x in assembly.loads if x.at == at), None)
-    if ld is None:
-        _v.fail("at", "a coordinate with a load", at)
-    unit = assembly.inertia(ld.at).force_unit.replace(" ", "_")
-    e = system.elements[ie]
-    grid = [(None if means is None else float(m_), None if amps is None else float(a_))
-            for m_ in (means if means is not None else [None]) for a_ in (amps if amps is not None else [None])]
-    settings = {"system": assembly.name, "source": assembly.source, "assembly": repr(assembly),
-                "omega_bar": w.tolist(), "speed_rpm": None if speeds is None else speeds.tolist(),
-                "amplitude": None if amps is None else amps.tolist(), "mean": None if means is None else means.tolist(),
-                "order": order, "at": ld.at, "method": meth, "element": e.name, "rattle_index": RATTLE_INDEX}
-    key = _spec_hash(settings)
+    plan = plan_map(assembly, omega_bar, speed_rpm, amplitude, mean, order=order, at=at, element=element,
+                    method=method, max_points=max_points)
+    return run_map(plan, executor=executor, workers=workers, csv=csv, progress=progress)
 
-    def row_id(g: tuple) -> str:
-        return f"mean={g[0]!r}|amplitude={g[1]!r}"
 
-    done: dict[str, list[dict]] = {}
-    path = Path(csv) if csv is not None else None
-    if path is not None:
-        journal, meta = _journal(path), path.with_suffix(".json")
-        if journal.exists():
-            old = json.loads(meta.read_text()).get("key") if meta.exists() else None
-            if old != key:
-                _v.fail("csv", "a new map, or the same grid and system as the interrupted one beside it "
-                        "(to resume it)", str(path),
-                        f"{journal.name} was written for another grid or system: remove it (--fresh) to start anew")
-            prev = pd.read_csv(journal)
-            done = {rid: g.drop(columns=["row"]).to_dict("records") for rid, g in prev.groupby("row", sort=False)}
-        else:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            meta.write_text(json.dumps({"key": key, "settings": settings}, indent=1, default=str))
-    todo = [g for g in grid if row_id(g) not in done]
-    total = len(grid) * len(w)
-    resumed = len(grid) - len(todo)
-
-    def write(i: int, rows: list[dict]) -> None:
-        if path is not None:
-            j = _journal(path)
-            pd.DataFrame(rows).assign(row=row_id(todo[i])).to_csv(
-                j, mode="a", header=not j.exists() or j.stat().st_size == 0, index=False, float_format="%.10g")
-
-    def tick(n: int, _: int) -> None:
-        if progress is not None:
-            progress(len(w) * (resumed + n), total)
-
-    t0 = time.perf_counter()
-    results: list[list[dict]] = []
-    if todo:
-        tasks = [(assembly, g[0], g[1], order, at, w, meth, ie) for g in todo]
-        with (parallel.local_executor(workers) if executor is None else nullcontext(executor)) as ex:
-            # each row is written as it finishes: an interrupted map keeps every finished row
-            results = parallel.run(_row_task, tasks, ex, progress=tick, on_result=write)
-    elapsed = time.perf_counter() - t0
-    new = {row_id(g): r for g, r in zip(todo, results)}
-    rows_all = [r for g in grid for r in (done.get(row_id(g)) or new[row_id(g)])]
-    df = pd.DataFrame(rows_all)
-    df.insert(1, "frequency_Hz", df["omega_bar"] * assembly.reference_frequency)
-    if speeds is not None:
-        df.insert(2, "speed_rpm", df["omega_bar"] * assembly.reference_frequency * 60.0 / assembly.firing_per_rev)
-    eu = e.force_unit.replace(" ", "_")
-    du = e.deflection_unit
-    df = df.rename(columns={"mean": f"mean_{unit}", "amplitude": f"amplitude_{unit}",
-                            "peak_force": f"peak_force_{eu}",
-                            "max_impact_velocity": f"max_impact_velocity_{du}_per_s"})
-    df = df[[c for c in df.columns if c not in ("success", "message")] + ["success", "message"]].reset_index(drop=True)
-    if path is not None:
-        tmp = path.with_suffix(".csv.tmp")
-        df.to_csv(tmp, index=False, float_format="%.10g")
-        tmp.replace(path)
-        _journal(path).unlink(missing_ok=True)
-    return MapResult(df, settings, elapsed, len(todo), resumed)
+# -- the journal -------------------------------------------------------------------------------------
+#: the journal's columns: the row of the grid, then one point per line
+JOURNAL_COLUMNS = ("row", "omega_bar", "mean", "amplitude", "regime", "impacts_per_period", "peak_force",
+                   "rattle_index_W", "max_impact_velocity", "success", "message")
 
 
 def _journal(path: Path) -> Path:
     """The rows of an unfinished map, as they were written (removed when the map is complete)."""
     return path.with_name(path.stem + ".partial.csv")
+
+
+def _write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    tmp.replace(path)
+
+
+def _meta_key(meta: Path) -> str | None:
+    try:
+        return json.loads(meta.read_text()).get("key")
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
+def _append(journal: Path, r: int, rows: list[dict[str, Any]]) -> None:
+    """Append one row of the grid (its points) in a single write: a crash cuts at most this row."""
+    buf = io.StringIO()
+    header = not journal.exists() or journal.stat().st_size == 0
+    pd.DataFrame(rows).assign(row=r)[list(JOURNAL_COLUMNS)].to_csv(buf, header=header, index=False)
+    data = buf.getvalue().encode()
+    fd = os.open(journal, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+    finally:
+        os.close(fd)
+
+
+def journal_rows(plan: MapPlan, csv: str | Path) -> int:
+    """Rows of ``plan`` a rerun would resume from the journal beside ``csv`` (0 without one); nothing is
+    written. A journal of another grid or system is a ``ValueError``, as in :func:`run_map`."""
+    path = Path(csv)
+    journal = _journal(path)
+    if not journal.exists():
+        return 0
+    _check_key(plan, path)
+    return len(_recover(journal, plan, repair=False))
+
+
+def _check_key(plan: MapPlan, path: Path) -> None:
+    if _meta_key(path.with_suffix(".json")) != plan.key:
+        _v.fail("csv", "a new map, or the same grid and system as the interrupted one beside it "
+                "(to resume it)", str(path),
+                f"{_journal(path).name} was written for another grid or system: remove it (--fresh) to start anew")
+
+
+def _recover(journal: Path, plan: MapPlan, repair: bool = True) -> set[int]:
+    """The rows a journal holds complete; a damaged journal (a line cut by a power loss, a row cut short,
+    a line that does not parse) is rewritten with its complete rows only (with ``repair``)."""
+    import csv as _csv
+
+    raw = journal.read_bytes()
+    cut = raw.rfind(b"\n") + 1
+    lines = raw[:cut].decode("utf-8", errors="replace").split("\n")[:-1]
+    header = ",".join(JOURNAL_COLUMNS)
+    groups: list[tuple[int, list[str]]] = []
+    damaged = cut != len(raw)
+    if not lines or lines[0] != header:
+        damaged, lines = True, []
+    for line in lines[1:]:
+        try:
+            fields = next(_csv.reader([line]))
+            r = int(fields[0])
+            ok = len(fields) == len(JOURNAL_COLUMNS) and 0 <= r < plan.n_rows
+        except (ValueError, StopIteration, _csv.Error):
+            ok = False
+        if not ok:
+            damaged = True
+            continue
+        if groups and groups[-1][0] == r:
+            groups[-1][1].append(line)
+        else:
+            groups.append((r, [line]))
+    good: dict[int, list[str]] = {}
+    for r, g in groups:
+        if len(g) == len(plan.frequency) and r not in good:
+            good[r] = g
+        else:
+            damaged = True
+    if damaged and repair:
+        _write_atomic(journal, "".join(f"{x}\n" for x in [header, *itertools.chain(*good.values())])
+                      if good else "")
+    return set(good)
+
+
+def _read_journal(journal: Path) -> pd.DataFrame:
+    df = pd.read_csv(journal, keep_default_na=False, na_values=[""],
+                     dtype={"regime": str, "message": str})
+    return df.sort_values("row", kind="stable").drop(columns=["row"]).reset_index(drop=True)
+
+
+def _frame(plan: MapPlan, df: pd.DataFrame) -> pd.DataFrame:
+    """The map's table from the points (journal columns): frequencies and units in the column names."""
+    a = plan.assembly
+    e = plan.assembly.build().elements[plan.element]
+    unit = a.inertia(plan.load_at).force_unit.replace(" ", "_")
+    df = df.reset_index(drop=True)
+    df.insert(1, "frequency_Hz", df["omega_bar"] * a.reference_frequency)
+    if plan.frequency.name == "speed_rpm":
+        df.insert(2, "speed_rpm", df["omega_bar"] * a.reference_frequency * 60.0 / a.firing_per_rev)
+    eu = e.force_unit.replace(" ", "_")
+    df = df.rename(columns={"mean": f"mean_{unit}", "amplitude": f"amplitude_{unit}",
+                            "peak_force": f"peak_force_{eu}",
+                            "max_impact_velocity": f"max_impact_velocity_{e.deflection_unit}_per_s"})
+    return df[[c for c in df.columns if c not in ("success", "message")] + ["success", "message"]]

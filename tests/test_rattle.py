@@ -15,6 +15,7 @@ from driveline import parallel, rattle
 from driveline.systemfile import load_assembly
 
 TWO_PAIRS = dl.REPO_ROOT / "data" / "examples" / "two_gear_pairs.toml"
+DISC = dl.REPO_ROOT / "data" / "examples" / "clearance_oscillator.toml"      # one coordinate: cheap maps
 
 
 def test_impacts_and_rattle_index_of_a_known_motion():
@@ -51,6 +52,17 @@ def two_pairs():
     return load_assembly(TWO_PAIRS)
 
 
+class _StopAfter:
+    """A progress callback that interrupts the map (as Ctrl-C would) after ``rows`` rows."""
+
+    def __init__(self, rows: int, per_row: int) -> None:
+        self.rows, self.per_row = rows, per_row
+
+    def __call__(self, done: int, total: int) -> None:
+        if done >= self.rows * self.per_row:
+            raise KeyboardInterrupt
+
+
 def test_a_map_resumes_from_the_rows_it_wrote(tmp_path, two_pairs):
     kw = dict(speed_rpm=[1100.0, 1300.0, 1500.0], amplitude=[50.0, 150.0], element="idle", workers=1)
     full = rattle.rattle_map(two_pairs, **kw)
@@ -59,20 +71,77 @@ def test_a_map_resumes_from_the_rows_it_wrote(tmp_path, two_pairs):
     csv = tmp_path / "m.csv"
     first = rattle.rattle_map(two_pairs, csv=csv, **kw)
     pd.testing.assert_frame_equal(first.frame, full.frame)
-    assert json.loads(csv.with_suffix(".json").read_text())["settings"]["element"] == "idle"
-    # an interruption after the first row: its journal holds that row only
+    settings = json.loads(csv.with_suffix(".json").read_text())["settings"]
+    assert settings["element"] == "idle" and settings["amplitude"] == {"values": [50.0, 150.0]}
+    # an interruption after the first row: its journal holds that row only, and says so
+    csv.unlink()
+    with pytest.raises(rattle.MapInterrupted) as stop:
+        rattle.rattle_map(two_pairs, csv=csv, progress=_StopAfter(1, 3), **kw)
+    assert (stop.value.kept, stop.value.total) == (1, 2) and isinstance(stop.value, KeyboardInterrupt)
+    assert str(stop.value) == "interrupted; 1 of 2 rows kept, rerun to resume"
     journal = rattle._journal(csv)
-    raw = rattle._row_task(two_pairs, None, 50.0, None, None, full.frame["omega_bar"].unique(), "exact", 1)
-    pd.DataFrame(raw).assign(row="mean=None|amplitude=50.0").to_csv(journal, index=False, float_format="%.10g")
+    assert len(journal.read_text().splitlines()) == 1 + 3 and not csv.exists()
     seen = []
     again = rattle.rattle_map(two_pairs, csv=csv, progress=lambda d, n: seen.append((d, n)), **kw)
     assert (again.resumed, again.computed) == (1, 1) and seen == [(6, 6)]
-    pd.testing.assert_frame_equal(again.frame, full.frame, check_exact=False, rtol=1e-9)
+    pd.testing.assert_frame_equal(again.frame, full.frame)      # bit for bit: the journal keeps every digit
     assert not journal.exists()
     # a journal of another grid is refused, and nothing is overwritten
-    pd.DataFrame(raw).assign(row="mean=None|amplitude=50.0").to_csv(journal, index=False)
+    journal.write_text(",".join(rattle.JOURNAL_COLUMNS) + "\n")
     with pytest.raises(ValueError, match="another grid or system"):
         rattle.rattle_map(two_pairs, csv=csv, **{**kw, "amplitude": [60.0, 150.0]})
+    assert journal.read_text() == ",".join(rattle.JOURNAL_COLUMNS) + "\n"
+
+
+def test_a_journal_cut_mid_line_is_recovered_to_its_last_complete_row(tmp_path):
+    """A power loss while a row is written: the torn row is dropped, the rows before it are kept."""
+    a = load_assembly(DISC)
+    kw = dict(omega_bar="0.6:1.4:5", amplitude="0.5:2:4", workers=1)
+    full = rattle.rattle_map(a, **kw)
+    csv = tmp_path / "m.csv"
+    with pytest.raises(rattle.MapInterrupted):
+        rattle.rattle_map(a, csv=csv, progress=_StopAfter(3, 5), **kw)
+    journal = rattle._journal(csv)
+    lines = journal.read_bytes().splitlines(keepends=True)
+    assert len(lines) == 1 + 3 * 5
+    # the third row cut in the middle of its fourth line, as a power loss leaves it
+    journal.write_bytes(b"".join(lines[:1 + 2 * 5 + 3]) + lines[1 + 2 * 5 + 3][:17])
+    assert rattle.journal_rows(rattle.plan_map(a, **{k: v for k, v in kw.items() if k != "workers"}), csv) == 2
+    again = rattle.rattle_map(a, csv=csv, **kw)
+    assert (again.resumed, again.computed) == (2, 2)
+    pd.testing.assert_frame_equal(again.frame, full.frame)
+    # garbage in the middle (a crash that left zeros) loses only the rows it touches
+    with pytest.raises(rattle.MapInterrupted):
+        rattle.rattle_map(a, csv=csv, progress=_StopAfter(3, 5), **kw)
+    lines = journal.read_bytes().splitlines(keepends=True)
+    journal.write_bytes(b"".join(lines[:3]) + b"\0" * 40 + b"\n" + b"".join(lines[4:]))
+    again = rattle.rattle_map(a, csv=csv, **kw)
+    assert (again.resumed, again.computed) == (2, 2)
+    pd.testing.assert_frame_equal(again.frame, full.frame)
+
+
+def test_an_axis_is_its_spec_and_its_values_are_linspace_bit_for_bit():
+    for spec in ("0:1:3", "0.5:1.5:41", "600:1800:25", "-3:7.3:1000", "2:2:1", "0:400:17"):
+        ax = rattle.Axis.parse("x", spec)
+        lo, hi, n = (float(v) for v in spec.split(":"))
+        want = np.linspace(lo, hi, int(n))
+        np.testing.assert_array_equal(ax.values(), want)
+        assert [ax.value(i) for i in range(len(ax))] == want.tolist()
+    huge = rattle.Axis.parse("amplitude", "0:1:1e9")            # three numbers, not a billion
+    assert len(huge) == 10**9 and huge.spec() == {"lo": 0.0, "hi": 1.0, "n": 10**9}
+    assert huge.value(10**9 - 1) == 1.0 and huge.value(1) == 1.0 / (10**9 - 1)
+    assert rattle.Axis.parse("x", [3.0, 1.0]).values().tolist() == [3.0, 1.0]
+
+
+@pytest.mark.parametrize("spec, fragment", [
+    ("1:0.5", "'lo:hi:n'"), ("1:0.5:3", "lo < hi"), ("0:1:0", "an integer >= 1"), ("0:1:-2", "an integer >= 1"),
+    ("0:1:2.5", "an integer >= 1"), ("nan:1:3", "finite lo and hi"), ("0:inf:3", "finite lo and hi"),
+    ("a:b:c", "three numbers"), ("1:1:3", "lo < hi"), ([], "non-empty list"), ([1.0, np.nan], "finite values"),
+    ([1.0, 1.0], "distinct values"), (["x"], "finite values")])
+def test_a_bad_axis_is_refused_with_its_name(spec, fragment):
+    with pytest.raises(ValueError, match="omega_bar must be") as e:
+        rattle.grid_axis("omega_bar", spec)
+    assert fragment in str(e.value)
 
 
 def test_map_arguments_are_checked(two_pairs):
@@ -82,14 +151,101 @@ def test_map_arguments_are_checked(two_pairs):
         rattle.rattle_map(two_pairs, omega_bar=[1.0])
     with pytest.raises(ValueError, match="element must be the name of a mesh or clearance"):
         rattle.rattle_map(two_pairs, omega_bar=[1.0], amplitude=[1.0], element="clutch")
-    with pytest.raises(ValueError, match="'lo:hi:n'"):
-        rattle.grid_axis("omega_bar", "1:0.5")
+    with pytest.raises(ValueError, match=r"at must be the name of an inertia with a load \(flywheel\), got 'input'"):
+        rattle.rattle_map(two_pairs, omega_bar=[1.0], amplitude=[1.0], at="input")
+    with pytest.raises(ValueError, match="speed_rpm must be positive engine speeds"):
+        rattle.rattle_map(two_pairs, speed_rpm="-100:1000:3", amplitude=[1.0])
+    with pytest.raises(ValueError, match="amplitude must be amplitudes >= 0"):
+        rattle.rattle_map(two_pairs, omega_bar=[1.0], amplitude="-1:1:3")
+    with pytest.raises(ValueError, match="order must be an integer >= 1"):
+        rattle.rattle_map(two_pairs, omega_bar=[1.0], amplitude=[1.0], order=0)
+    with pytest.raises(ValueError, match=r"the grid must be at most max_points = 100 points, got '1000 points"):
+        rattle.plan_map(two_pairs, omega_bar="0.5:1.5:10", amplitude="0:1:100", max_points=100)
     np.testing.assert_allclose(rattle.grid_axis("x", "0:1:3"), [0.0, 0.5, 1.0])
     paper = load_assembly(dl.REPO_ROOT / "data" / "paper" / "driveline.toml")
     with pytest.raises(ValueError, match="firing_per_rev must be set"):
         rattle.rattle_map(paper, speed_rpm=[1000.0], amplitude=[1.0])
+    with pytest.raises(ValueError, match="method must be 'auto' or 'ns' for this system"):
+        rattle.plan_map(paper, omega_bar=[1.0], amplitude=[1.0], method="exact")
 
 
+def test_what_a_system_lacks_for_a_map_is_named_with_its_file(tmp_path):
+    text = DISC.read_text()
+    no_load = tmp_path / "no_load.toml"
+    no_load.write_text(text[:text.index("[[load]]")])
+    with pytest.raises(ValueError, match=rf"^{no_load}: \[\[load\]\] must be given at least once"):
+        rattle.plan_map(load_assembly(no_load), omega_bar=[1.0], amplitude=[1.0])
+    stop = tmp_path / "stop.toml"
+    stop.write_text(text.replace("[[clearance]]", "[[contact]]").replace("backlash_rad = 0.2", "gap_rad = 0.1")
+                    .replace('model = "exact"', ""))
+    with pytest.raises(ValueError, match=rf"^{stop}: \[\[mesh\]\] or \[\[clearance\]\] must be given"):
+        rattle.plan_map(load_assembly(stop), omega_bar=[1.0], amplitude=[1.0])
+
+
+def test_a_failed_point_is_retried_once_and_what_still_fails_is_marked(monkeypatch):
+    """Two misses as the issue's (a shooting residual above the tolerance): one is cured by the retry, the
+    other is kept as regime 'failed' with NaN figures, and the map goes on."""
+    a = load_assembly(DISC)
+    real = rattle._solve
+    calls = []
+
+    def flaky(system, w, y0, method, retry=False):
+        calls.append((w, retry))
+        if (w == 0.8 and not retry) or w == 1.2:
+            return SimpleNamespace(success=False, message=f"no convergence (scaled residual 1.3e-10, tolerance "
+                                   f"1e-11){' on the retry' if retry else ''}")
+        return real(system, w, y0, method, retry)
+
+    monkeypatch.setattr(rattle, "_solve", flaky)
+    res = rattle.rattle_map(a, omega_bar=[0.6, 0.8, 1.0, 1.2, 1.4], amplitude=[1.0], workers=1)
+    f = res.frame.set_index("omega_bar")
+    assert res.failed == 1 and not res.success and "1 of 5 points" in res.message
+    assert f.loc[1.2, "regime"] == "failed" and not f.loc[1.2, "success"]
+    assert f.loc[[1.2], ["impacts_per_period", "peak_force_N_m", "rattle_index_W"]].isna().all(axis=None)
+    assert "on the retry" in f.loc[1.2, "message"] and "1.3e-10" in f.loc[1.2, "message"]
+    assert f.loc[0.8, "success"] and f.loc[0.8, "regime"] in dl.response.REGIMES
+    assert "on the retry with more settling periods" in f.loc[0.8, "message"]
+    # the exact solver restarts from the linear guess before it retries (as exact.sweep does)
+    assert [c for c in calls if c[0] == 0.8] == [(0.8, False), (0.8, False), (0.8, True)]
+    assert rattle.RETRY["exact"]["settle_periods"] > 0 and rattle.RETRY["ns"]["max_periods"] > 3000
+
+
+def test_a_solver_error_fails_its_point_not_the_map(monkeypatch):
+    a = load_assembly(DISC)
+    real = rattle._solve
+
+    def broken(system, w, y0, method, retry=False):
+        if w == 1.0:
+            raise np.linalg.LinAlgError("Singular matrix")
+        return real(system, w, y0, method, retry)
+
+    monkeypatch.setattr(rattle, "_solve", broken)
+    res = rattle.rattle_map(a, omega_bar=[0.6, 0.8, 1.0, 1.2, 1.4], amplitude=[1.0], workers=1)
+    f = res.frame.set_index("omega_bar")
+    assert f.loc[1.0, "regime"] == "failed" and "LinAlgError: Singular matrix" in f.loc[1.0, "message"]
+    assert f["success"].sum() == 4
+
+
+def test_the_figure_hatches_failed_points():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from driveline import plotting
+
+    a = load_assembly(DISC)
+    frame = rattle.rattle_map(a, omega_bar="0.6:1.4:5", amplitude="0.5:2:4", workers=1).frame.copy()
+    plain = plotting.rattle_map(frame)
+    assert not [p for ax in plain.axes for p in ax.patches if p.get_hatch()]
+    frame.loc[[3, 7], ["success", "regime", "rattle_index_W"]] = [False, "failed", np.nan]
+    fig = plotting.rattle_map(frame)
+    hatched = [p for ax in fig.axes for p in ax.patches if p.get_hatch()]
+    assert len(hatched) == 2
+    x0, y0 = hatched[0].get_xy()
+    assert x0 < frame.loc[3, "omega_bar"] < x0 + hatched[0].get_width()
+    assert "failed (no steady state)" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+
+
+@pytest.mark.processes
 def test_the_dask_path_gives_the_serial_map(two_pairs):
     kw = dict(speed_rpm=[1200.0, 1400.0], amplitude=[80.0, 160.0], element="idle")
     serial = rattle.rattle_map(two_pairs, workers=1, **kw)
@@ -98,6 +254,7 @@ def test_the_dask_path_gives_the_serial_map(two_pairs):
     pd.testing.assert_frame_equal(on_dask.frame, serial.frame)
 
 
+@pytest.mark.processes
 def test_the_command_line_maps_a_file_from_a_fresh_folder(tmp_path):
     out = tmp_path / "maps"
     r = subprocess.run([sys.executable, "-m", "driveline", "map", str(TWO_PAIRS), "--speed-rpm", "1000:1600:4",
@@ -105,7 +262,12 @@ def test_the_command_line_maps_a_file_from_a_fresh_folder(tmp_path):
                        capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert r.stderr == ""            # no progress bar when standard error is not a terminal
+    # before it starts: the grid's size and an estimate of its time
+    assert r.stdout.startswith("two_gear_pairs: 12 points (4 speed_rpm x 3 amplitude, 3 rows), method exact, "
+                               "on 2 worker processes\n  estimated ")
     df = pd.read_csv(out / "two_gear_pairs_map.csv")
     assert len(df) == 12 and {"speed_rpm", "amplitude_N_m", "regime", "peak_force_N", "rattle_index_W"} <= set(df)
     assert (out / "two_gear_pairs_map.png").stat().st_size > 10_000
     assert "rattle index" in r.stdout and not (out / "two_gear_pairs_map.partial.csv").exists()
+    settings = (out / "two_gear_pairs_map.json").read_text()
+    assert '"speed_rpm": {' in settings and len(settings) < 5000
