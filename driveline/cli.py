@@ -12,6 +12,16 @@
   readme       redraw the README's picture (docs/fig08.png, from data/results/) and its table
   map FILE     the rattle map of a system file over frequency (or engine speed) and torque:
                writes <out>/<stem>_map.csv and .png; resumes an interrupted map
+               --workers N: local processes (1: in this process, no pool); --dask ADDRESS|local;
+               --max-points N: refuse a larger grid (default 100000); --strict: exit 1 when a
+               point has no steady state; --fresh: discard an interrupted map
+
+Exit status of ``map``: 0 when the map is written, also with points that failed (regime
+"failed" in the table, hatched in the figure, one line of summary); 1 only with --strict and
+failed points; 2 for any error of the file, an argument or the environment (one line
+``error: ...``, nothing written); 130 on Ctrl-C and 143 on SIGTERM (every finished row kept in
+the journal, one line ``interrupted; N of M rows kept, rerun to resume``). Before it starts, the
+command states the grid's size and an estimate of its time (one point timed in this process).
 
 Progress bars are shown only when standard error is a terminal.
 """
@@ -19,11 +29,19 @@ Progress bars are shown only when standard error is a terminal.
 from __future__ import annotations
 
 import argparse
+import hashlib
+import inspect
 import os
+import signal
 import subprocess
 import sys
 import tempfile
+import types
+import typing
+import warnings
+from contextlib import ExitStack
 from pathlib import Path
+from urllib.parse import quote
 
 from ._paths import DATA_DIR, REPO_ROOT
 from .studies.registry import REGISTRY, chapter
@@ -122,8 +140,34 @@ def _unknown(name: str) -> int:
     return 2
 
 
+#: the flags of ``map`` whose value may start with a minus sign ("--mean -50:50:5")
+_AXIS_FLAGS = ("--omega-bar", "--speed-rpm", "--amplitude", "--mean")
+
+
+def _axis_values_joined(argv: list[str]) -> list[str]:
+    """``--mean -50:50:5`` as ``--mean=-50:50:5``: argparse takes a value starting with '-' for a flag."""
+    out: list[str] = []
+    i = 0
+    while i < len(argv):
+        a = argv[i]
+        if a in _AXIS_FLAGS and i + 1 < len(argv) and argv[i + 1][:1] == "-" and argv[i + 1][1:2] in set("0123456789."):
+            out.append(f"{a}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(a)
+        i += 1
+    return out
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors in one line, ``error: ...``, exit status 2."""
+
+    def error(self, message: str) -> typing.NoReturn:
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m driveline", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="python -m driveline", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     ls = sub.add_parser("list", help="every figure and table with its notebook, function, results, tests")
     ls.add_argument("--markdown", action="store_true", help="print the README's table")
@@ -137,23 +181,31 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("readme", help="redraw the README's picture and table from data/results/ and the registry")
     mp = sub.add_parser("map", help="the rattle map of a system file (TOML)",
                         description="The rattle map of a system file: regime, impacts, peak force and rattle "
-                        "index on a grid of frequency and torque. Axes are 'lo:hi:n' (n values, ends included).")
+                        "index on a grid of frequency and torque. Axes are 'lo:hi:n' (n values, ends included). "
+                        "Exit status: 0 map written (failed points included), 1 failed points with --strict, "
+                        "2 bad input (nothing written), 130 Ctrl-C, 143 SIGTERM (finished rows kept).")
     mp.add_argument("file", help="the system file, e.g. data/paper/driveline.toml")
     fx = mp.add_mutually_exclusive_group(required=True)
     fx.add_argument("--omega-bar", help="the frequency axis, omega / (2 pi f_ref), e.g. 0.5:1.5:41")
     fx.add_argument("--speed-rpm", help="the engine-speed axis [rpm] (needs firing_per_rev in [system])")
     mp.add_argument("--amplitude", help="the axis of the load's harmonic amplitude [N m], e.g. 0:400:21")
     mp.add_argument("--mean", help="the axis of the load's mean torque [N m]")
-    mp.add_argument("--order", type=int, help="which order's amplitude --amplitude sets (default the lowest)")
+    mp.add_argument("--order", help="which order's amplitude --amplitude sets (default the lowest)")
     mp.add_argument("--at", help="which load (by the name of its inertia; default the first)")
     mp.add_argument("--element", help="which mesh or clearance the map follows (default the first backlash)")
     mp.add_argument("--method", default="auto", help="auto (default), exact or ns")
-    mp.add_argument("--workers", type=int, help="local worker processes (default $DRIVELINE_WORKERS or every core)")
-    mp.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler ('local' starts a LocalCluster)")
+    mp.add_argument("--workers", help="local worker processes (default $DRIVELINE_WORKERS or every core; 1: in "
+                    "this process, no pool; with --dask local: the cluster's workers)")
+    mp.add_argument("--dask", metavar="ADDRESS", help="run on a Dask scheduler, e.g. tcp://host:8786 (connects "
+                    f"within {5:g} s or gives up); 'local' starts a LocalCluster")
+    mp.add_argument("--max-points", default="100000",
+                    help="refuse a grid of more points than this (default 100000)")
+    mp.add_argument("--strict", action="store_true",
+                    help="exit 1 when a point has no steady state (default: 0 once the map is written)")
     mp.add_argument("--out", default=".", help="the folder for <stem>_map.csv and <stem>_map.png (default .)")
     mp.add_argument("--fresh", action="store_true",
                     help="discard an interrupted map of this file instead of resuming it")
-    args = ap.parse_args(argv)
+    args = ap.parse_args(_axis_values_joined(sys.argv[1:] if argv is None else list(argv)))
 
     if args.cmd == "list":
         from .studies.registry import frame, markdown_table
@@ -180,7 +232,11 @@ def main(argv: list[str] | None = None) -> int:
               f"executed notebook written to {out}")
         return 0
     if args.cmd == "map":
-        return _map(args)
+        try:
+            return _map(args)
+        except BrokenPipeError:          # stdout closed by its reader (| head): stop quietly
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+            return 128 + signal.SIGPIPE
     if args.cmd == "readme":
         from .report import readme_figure, write_readme_table
 
@@ -210,65 +266,199 @@ def main(argv: list[str] | None = None) -> int:
     return 1
 
 
-def _map(args: argparse.Namespace) -> int:
-    """``python -m driveline map``: read the file (nothing is written when it is bad), compute, write."""
-    from . import parallel, rattle
-    from .systemfile import SystemFileError, load_assembly
+#: library argument names and the flags of ``map`` that set them (for the messages)
+_FLAGS = {"omega_bar and speed_rpm": "--omega-bar and --speed-rpm", "amplitude and mean": "--amplitude and --mean",
+          "omega_bar": "--omega-bar", "speed_rpm": "--speed-rpm", "amplitude": "--amplitude", "mean": "--mean",
+          "order": "--order", "at": "--at", "element": "--element", "method": "--method", "workers": "--workers"}
 
+
+def _flagged(message: str) -> str:
+    """A library message in the words of the command line: ``omega_bar must`` -> ``--omega-bar must``."""
+    for name, flag in _FLAGS.items():
+        if message.startswith(f"{name} must"):
+            return flag + message[len(name):]
+    return message
+
+
+def _error(message: str) -> int:
+    print("error: " + " ".join(str(message).split()), file=sys.stderr)
+    return 2
+
+
+def _count(flag: str, text: str, minimum: int = 1) -> int:
+    """An integer flag given as text (``1e5`` allowed): a ``ValueError`` naming the flag."""
     try:
-        assembly = load_assembly(args.file)
+        v = float(text)
+        ok = v == int(v) and v >= minimum
+    except (ValueError, OverflowError):
+        ok = False
+    if not ok:
+        raise ValueError(f"{flag} must be an integer >= {minimum}, got {text!r}")
+    return int(v)
+
+
+def _check_out(out: Path, files: list[Path]) -> None:
+    """The output folder can be made or written, and no output path is taken by a folder (a ``ValueError``)."""
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out must be a folder (or a path to create one at), got {str(out)!r}: it is a file")
+    anc = out
+    while not anc.exists() and anc != anc.parent:
+        anc = anc.parent
+    if not anc.is_dir():
+        raise ValueError(f"--out must be a folder (or a path to create one at), got {str(out)!r}: {str(anc)!r} "
+                         "is a file")
+    if not os.access(anc, os.W_OK | os.X_OK):
+        raise ValueError(f"--out must be a folder you may write to, got {str(out)!r}: {str(anc)!r} is not "
+                         "writable")
+    for f in files:
+        if f.exists() and not f.is_file():
+            raise ValueError(f"--out must be a folder where the map's files can be written, got {str(out)!r}: "
+                             f"{str(f)!r} exists and is not a file")
+
+
+def _seconds(t: float) -> str:
+    if t < 90:
+        return f"{t:.0f} s" if t >= 10 else f"{t:.2g} s"
+    return f"{t / 60:.0f} min" if t < 5400 else f"{t / 3600:.1f} h"
+
+
+def _map(args: argparse.Namespace) -> int:
+    """``python -m driveline map``: check everything (nothing is written when anything is wrong), state the
+    grid and its time, compute (stopping cleanly on Ctrl-C or SIGTERM), write."""
+    from . import parallel, rattle
+    from .systemfile import SystemFileError, SystemFileWarning, load_assembly
+
+    stem = Path(args.file).stem
+    out = Path(args.out)
+    csv = out / f"{stem}_map.csv"
+    png = out / f"{stem}_map.png"
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", SystemFileWarning)
+            assembly = load_assembly(args.file)
+        for w in caught:
+            if issubclass(w.category, SystemFileWarning):
+                print(f"warning: {w.message}", file=sys.stderr)
+            else:
+                warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
         if args.amplitude is None and args.mean is None:
             raise ValueError("--amplitude or --mean must be given (the torque axis), got neither")
-        axes = {k: rattle.grid_axis(k, getattr(args, k)) for k in ("omega_bar", "speed_rpm", "amplitude", "mean")}
-        rattle._method_for(assembly.build(), args.method)
+        max_points = _count("--max-points", args.max_points)
+        order = None if args.order is None else _count("--order", args.order)
+        n_workers = _count("--workers", args.workers) if args.workers is not None else parallel.workers()
+        if args.dask and args.dask != "local" and "://" not in args.dask:
+            raise ValueError(f"--dask must be 'local' or a scheduler address such as tcp://host:8786, got "
+                             f"{args.dask!r}")
+        plan = rattle.plan_map(assembly, args.omega_bar, args.speed_rpm, args.amplitude, args.mean, order=order,
+                               at=args.at, element=args.element, method=args.method)
+        if plan.n_points > max_points:
+            raise ValueError(f"the grid has {plan.describe()}, more than --max-points {max_points}: give a "
+                             "coarser grid, or raise --max-points")
+        _check_out(out, [csv, png, csv.with_suffix(".json"), rattle._journal(csv)])
+        if args.fresh:
+            rattle._journal(csv).unlink(missing_ok=True)
+        resumed = rattle.journal_rows(plan, csv)
     except (SystemFileError, FileNotFoundError, ValueError) as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    out = Path(args.out)
-    stem = Path(args.file).stem
-    csv = out / f"{stem}_map.csv"
-    if args.fresh:
-        rattle._journal(csv).unlink(missing_ok=True)
+        return _error(_flagged(str(exc)))
+    except OSError as exc:
+        return _error(f"{exc.filename or args.file}: {exc.strerror or exc}")
+
+    # Ctrl-C and SIGTERM end the map the same way: the pool is stopped, finished rows are kept
+    got: list[int] = []
+
+    def interrupt(signum: int, frame: object) -> None:
+        if not got:            # a second signal during the cleanup (a few seconds at most) is ignored
+            got.append(signum)
+            raise KeyboardInterrupt
+
+    old = {s: signal.signal(s, interrupt) for s in (signal.SIGINT, signal.SIGTERM)}
     bar = None
-    if sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=None, desc=f"map of {stem}", unit="pt", file=sys.stderr)
-
-    def progress(done: int, total: int) -> None:
-        if bar is not None:
-            bar.total = total
-            bar.n = done
-            bar.refresh()
-
     try:
+        todo_rows = plan.n_rows - resumed
         if args.dask:
-            ctx = parallel.dask_executor(None if args.dask == "local" else args.dask, args.workers)
+            where = f"on a local Dask cluster of {n_workers} workers" if args.dask == "local" else \
+                f"on the Dask scheduler at {args.dask}"
+            par = n_workers if args.dask == "local" else None
         else:
-            ctx = parallel.local_executor(args.workers)
-        with ctx as ex:
-            res = rattle.rattle_map(assembly, axes["omega_bar"], axes["speed_rpm"], axes["amplitude"], axes["mean"],
-                                    order=args.order, at=args.at, element=args.element, method=args.method,
-                                    executor=ex, csv=csv,
-                                    progress=progress)
+            par = max(1, min(n_workers, todo_rows))
+            where = "in this process" if par == 1 else f"on {par} worker processes"
+        print(f"{stem}: {plan.describe()}, method {plan.method}, {where}"
+              + (f"; {resumed} rows resumed from {rattle._journal(csv).name}" if resumed else ""), flush=True)
+        if todo_rows:
+            try:
+                t_start, t1, k = rattle.time_sample(plan)
+            except Exception:  # noqa: BLE001 - no estimate then; the map reports its own failures
+                t1 = None
+            if t1 is not None:
+                # each worker process starts as this one did (the kernels loaded): once, in parallel
+                pts = todo_rows * len(plan.frequency)
+                div = par if par is not None else 1
+                start = t_start if div > 1 or par is None else 0.0
+                sample = (f"a sweep of {k} of the frequencies" if k > 1 else "one point") + " at the middle torque"
+                print(f"  estimated {_seconds(start + t1 * pts / div)}: {sample}, timed in this process, took "
+                      f"{t1 * 1e3:.3g} ms a point; x {pts} points" + (f" / {div} workers" if div > 1 else "")
+                      + (" (divided by the cluster's workers)" if par is None else "")
+                      + (f", + {_seconds(start)} to start the workers" if start else ""), flush=True)
+        if sys.stderr.isatty():
+            from tqdm import tqdm
+
+            bar = tqdm(total=plan.n_points, desc=f"map of {stem}", unit="pt", file=sys.stderr)
+
+        def progress(done: int, total: int) -> None:
+            if bar is not None:
+                bar.n = done
+                bar.refresh()
+
+        with ExitStack() as stack:
+            ex = None
+            if args.dask:
+                try:
+                    ex = stack.enter_context(parallel.dask_executor(None if args.dask == "local" else args.dask,
+                                                                    n_workers))
+                except parallel.SchedulerUnreachable as exc:
+                    return _error(f"--dask {args.dask}: {exc}")
+                except ImportError as exc:
+                    return _error(f"--dask needs the package 'distributed' (pip install distributed): {exc}")
+            res = rattle.run_map(plan, executor=ex, workers=n_workers, csv=csv, progress=progress)
+    except rattle.MapInterrupted as exc:
+        if bar is not None:
+            bar.close()
+        print(str(exc), file=sys.stderr)
+        return 128 + (got[0] if got else signal.SIGINT)
+    except KeyboardInterrupt:
+        if bar is not None:
+            bar.close()
+        print(f"interrupted; {resumed} of {plan.n_rows} rows kept, rerun to resume", file=sys.stderr)
+        return 128 + (got[0] if got else signal.SIGINT)
     except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return _error(_flagged(str(exc)))
+    except OSError as exc:
+        return _error(f"cannot write {exc.filename or out}: {exc.strerror or exc}")
     finally:
         if bar is not None:
             bar.close()
-    from . import plotting
+        for s, h in old.items():
+            signal.signal(s, h)
+
     import matplotlib
+
+    from . import plotting
 
     matplotlib.use("Agg")
     x = "speed_rpm" if args.speed_rpm else "omega_bar"
-    fig = plotting.rattle_map(res.frame, x=x, title=assembly.name)
-    png = out / f"{stem}_map.png"
-    fig.savefig(png, dpi=150)
+    try:
+        fig = plotting.rattle_map(res.frame, x=x, title=assembly.name)
+        fig.savefig(png, dpi=150)
+    except OSError as exc:
+        return _error(f"cannot write {png}: {exc.strerror or exc}")
     n = len(res.frame)
     print(f"{stem}: {n} points ({res.resumed} rows resumed, {res.computed} computed, method "
           f"{res.settings['method']}): {res.message}")
+    if res.failed:
+        bad = res.frame[~res.frame["success"].astype(bool)]
+        print(f"  failed: {res.failed} of {n} points (regime 'failed' in the table, hatched in the figure), "
+              f"e.g. omega_bar = {bad['omega_bar'].iloc[0]:g}: {bad['message'].iloc[0]}")
     print(f"  {csv}  (units in the column names; the grid and settings in {csv.with_suffix('.json').name})")
     print(f"  {png}")
     print(f"  rattle index: {rattle.RATTLE_INDEX}")
-    return 0 if res.success else 1
+    return 1 if (args.strict and res.failed) else 0

@@ -65,7 +65,7 @@ from .assembly import AssembledSystem, Assembly
 from .response import classify_regime
 
 __all__ = ["METHODS", "RATTLE_INDEX", "RETRY", "FAILED", "impacts", "rattle_index", "point_row", "rattle_map",
-           "MapResult", "MapPlan", "MapInterrupted", "Axis", "plan_map", "run_map", "time_point", "journal_rows",
+           "MapResult", "MapPlan", "MapInterrupted", "Axis", "plan_map", "run_map", "time_sample", "journal_rows",
            "grid_axis", "omega_bar_of_speed"]
 
 #: the solvers a map may use ("auto": exact when every law is piecewise linear, else ns)
@@ -454,22 +454,31 @@ def plan_map(assembly: Assembly, omega_bar: str | Sequence[float] | None = None,
     return MapPlan(assembly, freq, amps, means, order, at, ld.at, meth, ie, system.elements[ie].name, settings, key)
 
 
-def time_point(plan: MapPlan) -> tuple[float, float]:
-    """Seconds of one point of the grid solved in this process: the basis of the command's estimate.
+def time_sample(plan: MapPlan, points: int = 8) -> tuple[float, float, int]:
+    """Seconds per point of a sample of the grid solved in this process: the basis of the command's estimate.
 
-    The point is the middle frequency at the last torque of the grid (the
-    largest, where impacts make a point dearest). Returns the seconds of a
-    first solve (which loads the compiled kernels, as every new worker
-    process does) and of a second one.
+    The sample is a sweep, as a row of the map is one, over ``points``
+    frequencies spread over the axis, at the middle torque of the grid (one
+    point for a grid of at most 64). A first, untimed solve loads the
+    compiled kernels, as every new worker process does.
+
+    Returns
+    -------
+    startup, per_point : float
+        Seconds of the first solve, and of a point of the sample on average.
+    sampled : int
+        Points of the sample.
     """
-    m, a = plan.row(plan.n_rows - 1)
+    m, a = plan.row(plan.n_rows // 2)
+    w = np.sort(plan.omega_bars())
+    k = 1 if plan.n_points <= 64 else min(int(points), len(w))
+    sample = w[np.unique(np.linspace(0, len(w) - 1, k).round().astype(int))]
     system = plan.assembly.with_load(mean=m, amplitude=a, order=plan.order, at=plan.at).build()
-    w = float(np.sort(plan.omega_bars())[len(plan.frequency) // 2])
     t0 = time.perf_counter()
-    _solve(system, w, None, plan.method)
+    _solve(system, float(sample[0]), None, plan.method)
     t1 = time.perf_counter()
-    _solve(system, w, None, plan.method)
-    return t1 - t0, time.perf_counter() - t1
+    _row_task(plan.assembly, m, a, plan.order, plan.at, sample, plan.method, plan.element)
+    return t1 - t0, (time.perf_counter() - t1) / len(sample), len(sample)
 
 
 @dataclasses.dataclass
