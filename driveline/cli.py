@@ -74,8 +74,66 @@ def parameters_cell(nb) -> tuple[int, dict[str, object]]:
     raise ValueError("the notebook has no cell tagged 'parameters'")
 
 
+def _fits(value: object, hint: object) -> bool:
+    """Whether a value is of a type hint (int, float, bool, str, None, unions, tuples); other hints pass."""
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        return any(_fits(value, h) for h in typing.get_args(hint))
+    if hint is type(None) or hint is None:
+        return value is None
+    if hint is float:
+        return isinstance(value, (int, float)) and not isinstance(value, bool)
+    if hint is int:
+        return isinstance(value, int) and not isinstance(value, bool)
+    if origin is tuple or hint is tuple:
+        args = typing.get_args(hint)
+        if not isinstance(value, tuple):
+            return False
+        if len(args) == 2 and args[1] is Ellipsis:
+            return all(_fits(x, args[0]) for x in value)
+        return not args or (len(value) == len(args) and all(_fits(x, h) for x, h in zip(value, args)))
+    if isinstance(hint, type):
+        return isinstance(value, hint)
+    return True
+
+
+def _hint_text(hint: object) -> str:
+    return getattr(hint, "__name__", None) if isinstance(hint, type) else str(hint).replace("typing.", "")
+
+
+def check_study_arguments(name: str, values: dict[str, object]) -> None:
+    """The values of ``run -p`` against the chapter's study, before any notebook runs.
+
+    The values that are arguments of the study
+    (``driveline.studies.registry.chapter(name).study``) are bound to its
+    signature and checked against its type hints. A study may carry its own
+    check as an attribute ``validate`` (called with the bound arguments,
+    raising ``ValueError``); none does yet, so a value of the right type but
+    out of range (``half_width=-1``) is found only when the study runs.
+    """
+    study = chapter(name).study
+    sig = inspect.signature(study)
+    mine = {k: v for k, v in values.items() if k in sig.parameters}
+    try:
+        bound = sig.bind_partial(**mine)
+    except TypeError as exc:
+        raise ValueError(f"-p: the values do not fit {study.__name__}{sig}: {exc}") from None
+    try:
+        hints = typing.get_type_hints(study)
+    except Exception:  # noqa: BLE001 - hints that do not resolve are not checked
+        hints = {}
+    for k, v in bound.arguments.items():
+        if k in hints and not _fits(v, hints[k]):
+            raise ValueError(f"-p {k} must be {_hint_text(hints[k])} (the type of {study.__name__}'s argument "
+                             f"{k!r}), got {v!r}")
+    validate = getattr(study, "validate", None)
+    if callable(validate):
+        validate(**bound.arguments)
+
+
 def parse_parameters(name: str, items: list[str]) -> dict[str, object]:
-    """``["harmonics=8", ...]`` as values, checked against the chapter's parameters cell."""
+    """``["harmonics=8", ...]`` as values, checked against the chapter's parameters cell and its study's
+    signature (:func:`check_study_arguments`)."""
     import ast
 
     import nbformat
@@ -99,15 +157,29 @@ def parse_parameters(name: str, items: list[str]) -> dict[str, object]:
             raise ValueError(f"-p {key} must be like its value in the notebook ({known[key]!r}: "
                              f"{type(known[key]).__name__}), got {text!r}")
         out[key] = value
+    check_study_arguments(name, out)
     return out
 
 
-def run_folder(name: str, values: dict[str, object]) -> Path:
-    """Where a run with other parameters writes: ``data/runs/<name>_<k>=<v>...``."""
-    import re
+def _escape(text: str) -> str:
+    """A value for a folder name: every character kept, the ones a name should not hold (and ``%``, ``_``,
+    ``=``, which separate the parts) as ``%XX``; so two different texts never give one name."""
+    return quote(text, safe="+-.,()").replace("_", "%5F")
 
-    tag = "_".join(f"{k}={re.sub(r'[^A-Za-z0-9.+-]+', '-', repr(v)).strip('-')}" for k, v in sorted(values.items()))
-    return RUNS / f"{name}_{tag}"
+
+def run_folder(name: str, values: dict[str, object]) -> Path:
+    """Where a run with other parameters writes: ``data/runs/<name>_<k>=<v>...``.
+
+    Each value is its ``repr`` escaped (:func:`_escape`): ``half_width=-1``
+    and ``half_width=1`` write to different folders, as do any two different
+    values. A name longer than a file system allows (255 bytes) keeps its
+    first 200 characters and a hash of the whole.
+    """
+    tag = "_".join(f"{k}={_escape(repr(v))}" for k, v in sorted(values.items()))
+    folder = f"{name}_{tag}"
+    if len(folder.encode()) > 255:
+        folder = folder[:200] + "~" + hashlib.sha256(folder.encode()).hexdigest()[:16]
+    return RUNS / folder
 
 
 def _execute(name: str, env: dict[str, str], values: dict[str, object] | None = None,

@@ -95,6 +95,7 @@ def test_cli_list_and_unknown_name(capsys):
     assert "unknown name 'fig99'" in err and "fig07" in err
 
 
+@pytest.mark.processes
 def test_cli_runs_as_a_module():
     res = subprocess.run([sys.executable, "-m", "driveline", "list"], capture_output=True, text=True)
     assert res.returncode == 0 and "fig10_mesh_force" in res.stdout
@@ -111,6 +112,7 @@ def _tree_digest(folder):
     return h.hexdigest()
 
 
+@pytest.mark.processes
 def test_a_run_with_other_parameters_writes_beside_the_reference(tmp_path, monkeypatch):
     import nbformat
     import pandas as pd
@@ -140,3 +142,51 @@ def test_a_run_refuses_unknown_or_mistyped_parameters(capsys):
     assert "must be like its value in the notebook (6: int)" in capsys.readouterr().err
     assert cli.main(["run", "fig07", "-p", "harmonics"]) == 2
     assert "NAME=VALUE" in capsys.readouterr().err
+
+
+def test_a_run_folder_keeps_every_character_of_the_values():
+    from urllib.parse import unquote
+
+    assert cli.run_folder("fig03", {"half_width": -1}) != cli.run_folder("fig03", {"half_width": 1})
+    assert cli.run_folder("fig03", {"half_width": -1}).name == "fig03_half_width=-1"
+    assert cli.run_folder("fig03", {"num": 101, "half_width": 0.004}).name == "fig03_half_width=0.004_num=101"
+    values = [-1, 1, -1.0, 1.0, -0.0, 0.0, 1e-05, True, None, "None", "True", "a_b", "a b", "a/b", "a%2Fb",
+              "x=1_y=2", "", (0.5, 1.5), [0.5, 1.5], (0.5,), "-1", "'-1'", "\u00e9", ".."]
+    names = [cli.run_folder("fig03", {"sigma": v}).name for v in values]
+    assert len(set(names)) == len(values), names                          # never one folder for two values
+    for v, n in zip(values, names):
+        assert "/" not in n and n not in (".", "..")
+        assert unquote(n.split("=", 1)[1]) == repr(v)                     # every character, escaped
+    # two keys: the separators cannot be confused with a value's characters
+    assert cli.run_folder("x", {"a": "1_b=2"}) != cli.run_folder("x", {"a": 1, "b": 2})
+    long1, long2 = (cli.run_folder("x", {"a": tuple(range(200)) + (k,)}).name for k in (1, 2))
+    assert long1 != long2 and len(long1.encode()) <= 255
+
+
+def test_a_run_checks_values_against_the_study_before_any_notebook(capsys, monkeypatch):
+    from driveline.studies.registry import chapter
+
+    def no_notebook(*a, **k):
+        raise AssertionError("a notebook ran")
+
+    monkeypatch.setattr(cli, "_execute", no_notebook)
+    # the parameters cell says None; the study says float | None
+    assert cli.main(["run", "fig03", "-p", "sigma=abc"]) == 2
+    err = capsys.readouterr().err
+    assert "-p sigma must be float | None (the type of fig03_unit_steps's argument 'sigma'), got 'abc'" in err
+    assert cli.main(["run", "fig07", "-p", "omega_bar=(0.5,)"]) == 2
+    assert "-p omega_bar must be tuple[float, float]" in capsys.readouterr().err
+    assert cli.main(["run", "table3", "-p", "harmonics=(6, 8.5)"]) == 2
+    assert "-p harmonics must be tuple[int, ...]" in capsys.readouterr().err
+    # a study's own check, when it has one, runs on the bound values (none has one yet: a hook)
+    seen = []
+
+    def validate(**kw):
+        seen.append(kw)
+        if kw.get("half_width", 1) <= 0:
+            raise ValueError(f"half_width must be > 0, got {kw['half_width']}")
+
+    monkeypatch.setattr(chapter("fig03").study, "validate", validate, raising=False)
+    assert cli.main(["run", "fig03", "-p", "half_width=-1"]) == 2
+    assert "half_width must be > 0, got -1" in capsys.readouterr().err
+    assert seen == [{"half_width": -1}]
