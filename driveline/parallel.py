@@ -164,8 +164,16 @@ def dask_executor(address: str | None = None, n_workers: int | None = None,
             yield client.get_executor(pure=False)
         return
     n = workers() if n_workers is None else _v.integer("n_workers", n_workers, 1)
-    with LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, \
-            Client(cluster) as client:
+    # the cluster's worker processes inherit an ignored SIGINT: Ctrl-C (sent to the whole process group)
+    # is this process's to handle, as for the local pool
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN) if main else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None)
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
+    with cluster, Client(cluster) as client:
         yield client.get_executor(pure=False)
 
 
