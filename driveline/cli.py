@@ -4,7 +4,9 @@
                (--markdown: the README's table)
   run NAME     execute one chapter notebook; it writes its results to data/results/
                -p NAME=VALUE (repeatable): with other values of the chapter's parameters
-               cell; the results and the executed notebook go to data/runs/<chapter>_<NAME>=<VALUE>/,
+               cell (checked against the cell and the types of the chapter's study before any
+               notebook runs); the results and the executed notebook go to
+               data/runs/<chapter>_<NAME>=<VALUE>/ (the value's every character kept, %-escaped),
                never over the committed reference
   book         regenerate everything and build the site (book/_build/html)
   check        regenerate every result into a temporary folder (a new, empty cache) and compare
@@ -21,7 +23,8 @@ Exit status of ``map``: 0 when the map is written, also with points that failed 
 failed points; 2 for any error of the file, an argument or the environment (one line
 ``error: ...``, nothing written); 130 on Ctrl-C and 143 on SIGTERM (every finished row kept in
 the journal, one line ``interrupted; N of M rows kept, rerun to resume``). Before it starts, the
-command states the grid's size and an estimate of its time (one point timed in this process).
+command states the grid's size and an estimate of its time (a short sweep of the grid timed in
+this process).
 
 Progress bars are shown only when standard error is a terminal.
 """

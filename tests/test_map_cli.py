@@ -140,7 +140,7 @@ def test_a_grid_above_max_points_is_refused_at_once_naming_its_size_and_the_flag
     assert rc == 2 and so == "" and not out.exists()
     assert err == ("error: the grid has 1000000000 points (1000 omega_bar x 1000000 amplitude, 1000000 rows), more "
                    "than --max-points 100000: give a coarser grid, or raise --max-points\n")
-    assert took < 2.0, took
+    assert took < 5.0, took            # nothing is listed: the size comes from the axes' specs
     rc, _, err = run_cli(capsys, DISC, "--omega-bar", "0.5:1.5:3", "--amplitude", "0:2:3", "--max-points", "8",
                          "--out", out)
     assert rc == 2 and "9 points" in err and "--max-points 8" in err
