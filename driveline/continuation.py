@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 from numpy.typing import NDArray
@@ -23,7 +23,8 @@ from numpy.typing import NDArray
 from . import _validate as _v
 from ._newton import newton
 
-__all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_fold", "MESSAGES", "END",
+__all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_change",
+           "locate_fold", "MESSAGES", "END",
            "STEP_MIN", "MAX_STEPS", "TURNED_BACK"]
 
 #: ContinuationPath.status values
@@ -63,6 +64,8 @@ class ContinuationPath:
         evaluation also evaluates the Jacobian, so ``njev == nfev``.
     rejected : int
         Steps rejected (corrector failure or too sharp a turn).
+    tangents : list of ndarray
+        The unit tangent ``(du, dlam)`` at each accepted point, in the direction of travel.
     """
 
     u: list[NDArray[np.float64]] = field(default_factory=list)
@@ -75,6 +78,7 @@ class ContinuationPath:
     iterations: int = 0
     nfev: int = 0
     rejected: int = 0
+    tangents: list[NDArray[np.float64]] = field(default_factory=list)
 
     @property
     def njev(self) -> int:
@@ -162,14 +166,72 @@ def correct(fun: Fun, pred: NDArray, t: NDArray, tol: float = 1e-10, max_iter: i
     return newton(aug, pred, tol, max_iter, max_halvings)
 
 
-def locate_fold(fun: Fun, a: NDArray, t: NDArray, b: NDArray, tol: float = 1e-12, max_bisections: int = 60,
-                newton_tol: float = 1e-10, max_iter: int = 20) -> tuple[NDArray, float, bool]:
-    """A fold (turning point in lam) of the branch between two of its points, by bisection.
+def locate_change(fun: Fun, a: NDArray, t: NDArray, b: NDArray, key: Callable[[NDArray, NDArray], Any],
+                  tol: float = 1e-12, max_bisections: int = 60, newton_tol: float = 1e-10,
+                  max_iter: int = 20) -> tuple[NDArray, NDArray, NDArray, float, bool]:
+    """Where a property of the branch changes between two of its points, by bisection along the branch.
 
     From ``a`` along its tangent ``t``, points of the branch are corrected on
-    planes normal to ``t`` at distance h; h is bisected on the sign of the
-    lam component of the branch's tangent there until the bracket is below
+    planes normal to ``t`` at distance h (:func:`correct`); h is bisected on
+    ``key`` there (its value at ``a`` or not) until the bracket is below
     ``tol`` relative to the distance of ``a`` and ``b``.
+
+    Parameters
+    ----------
+    fun : callable
+        ``fun(u, lam, jacobian=True) -> (r, dr/du, dr/dlam)``.
+    a, b : ndarray, shape (n + 1,)
+        Two consecutive points ``(u, lam)`` of the branch with different keys.
+    t : ndarray, shape (n + 1,)
+        The unit tangent at ``a``, oriented along the path.
+    key : callable
+        ``key(point, bordered_jacobian) -> value`` (compared with ``==``):
+        for example the sign of the tangent's lam component (a fold), or a
+        count of unstable multipliers.
+    tol, max_bisections, newton_tol, max_iter
+        Relative width of the final bracket; most bisections; the corrector's
+        tolerance and iterations.
+
+    Returns
+    -------
+    before, after : ndarray
+        The branch points nearest the change on either side (``a`` or ``b`` if
+        no bisection succeeded).
+    last : ndarray
+        The last point corrected (``b`` if none was).
+    bracket : float
+        The final bracket's width in lam.
+    complete : bool
+        False when a corrector failed before the bracket reached ``tol``.
+    """
+    n = a.size - 1
+    lo, hi = 0.0, float(t @ (b - a))
+    width = hi
+    _, Ju, Jl = fun(a[:n], a[n])
+    k0 = key(a, np.vstack([np.column_stack([Ju, Jl]), t]))
+    before, after = np.array(a, dtype=float), np.array(b, dtype=float)
+    last = after
+    complete = False
+    for _ in range(max_bisections):
+        h = 0.5 * (lo + hi)
+        res = correct(fun, a + h * t, t, newton_tol, max_iter)
+        if not res.success:
+            break
+        last = res.x
+        if key(res.x, res.jacobian) == k0:
+            lo, before = h, res.x
+        else:
+            hi, after = h, res.x
+        if hi - lo < tol * width:
+            complete = True
+            break
+    return before, after, last, abs(float(t[-1]) * (hi - lo)), complete
+
+
+def locate_fold(fun: Fun, a: NDArray, t: NDArray, b: NDArray, tol: float = 1e-12, max_bisections: int = 60,
+                newton_tol: float = 1e-10, max_iter: int = 20) -> tuple[NDArray, float, bool]:
+    """A fold (turning point in lam) of the branch between two of its points, by bisection on the sign
+    of the lam component of the branch's tangent (:func:`locate_change`).
 
     Parameters
     ----------
@@ -195,25 +257,12 @@ def locate_fold(fun: Fun, a: NDArray, t: NDArray, b: NDArray, tol: float = 1e-12
         False when a corrector failed before the bracket reached ``tol``.
     """
     n = a.size - 1
-    lo, hi = 0.0, float(t @ (b - a))
-    width = hi
-    best = np.array(b, dtype=float)
-    complete = False
-    for _ in range(max_bisections):
-        h = 0.5 * (lo + hi)
-        res = correct(fun, a + h * t, t, newton_tol, max_iter)
-        if not res.success:
-            break
-        best = res.x
-        tv = tangent(res.jacobian[:n, :n], res.jacobian[:n, n], t)
-        if np.sign(tv[-1]) == np.sign(t[-1]):
-            lo = h
-        else:
-            hi = h
-        if hi - lo < tol * width:
-            complete = True
-            break
-    return best, abs(float(t[-1]) * (hi - lo)), complete
+
+    def side(_, JG):
+        return bool(np.sign(tangent(JG[:n, :n], JG[:n, n], t)[-1]) == np.sign(t[-1]))
+
+    _, _, last, bracket, complete = locate_change(fun, a, t, b, side, tol, max_bisections, newton_tol, max_iter)
+    return last, bracket, complete
 
 
 def pseudo_arclength(
@@ -283,13 +332,14 @@ def pseudo_arclength(
     prev = np.zeros(n + 1)
     prev[n] = direction
     t = tangent(Ju, Jl, prev)
-    # the direction of travel: the sign of the bordered determinant, kept along the branch (the
-    # tangent's agreement with the previous one alone reverses the path at a turn sharper than a
-    # right angle within one step, as at the grazings of a piecewise-linear law)
+    # the direction of travel: the sign of the bordered determinant, followed along smooth stretches and
+    # decisive at a turn sharp within one step (the grazings of a piecewise-linear law), where the
+    # tangents' agreement alone reversed the path
     orient = orientation(Ju, Jl, t)
     path.u.append(u.copy())
     path.lam.append(lam)
     path.iters.append(0)
+    path.tangents.append(t)
     h = h0
     end = hi
     for _ in range(max_steps):
@@ -304,7 +354,13 @@ def pseudo_arclength(
             JG = res.jacobian
             t_new = tangent(JG[:n, :n], JG[:n, n], t)
             o_new = orientation(JG[:n, :n], JG[:n, n], t_new)
-            if orient != 0.0 and o_new != 0.0 and o_new != orient:
+            if t_new @ t >= 0.99:
+                # the tangent is continuous: the determinant's sign is the one of travel (it changes
+                # where the path crossed a branch point, as a symmetric system's branch does)
+                orient = o_new if o_new != 0.0 else orient
+            elif orient != 0.0 and o_new != 0.0 and o_new != orient:
+                # a sharp turn within one step: the tangents' agreement cannot tell forward from back; the
+                # bordered determinant's sign, constant along a regular branch, can
                 t_new = -t_new
             if t_new @ t < min_cos and h > h_min:
                 # a sharp turn: retry shorter, down to h_min, where a genuine
@@ -334,6 +390,7 @@ def pseudo_arclength(
                 path.u.append(fin.x)
                 path.lam.append(float(end))
                 path.iters.append(fin.iterations)
+                path.tangents.append(tangent(fin.jacobian, fun(fin.x, end)[2], t))
                 path.reached_end = True
                 path.status = END
                 path.message = MESSAGES[END]
@@ -351,6 +408,7 @@ def pseudo_arclength(
             path.u.append(v[:n].copy())
             path.lam.append(lam_new)
             path.iters.append(res.iterations)
+            path.tangents.append(t_new)
             path.status = TURNED_BACK
             path.message = f"{MESSAGES[TURNED_BACK]} lam = {lo:g}"
             return path
@@ -360,6 +418,7 @@ def pseudo_arclength(
         path.u.append(u.copy())
         path.lam.append(lam)
         path.iters.append(res.iterations)
+        path.tangents.append(t)
         if progress is not None:
             progress(lam)
         factor = math.sqrt(target_iter / max(res.iterations, 1))

@@ -45,13 +45,13 @@ import scipy.linalg as sla
 from numba import njit
 from numpy.typing import NDArray
 
+from . import _stability, linear, response
 from . import _validate as _v
-from . import linear, response
 from .response import Status
 from .system import MechanicalSystem
 
-__all__ = ["ExactResult", "ExactSweep", "steady_state", "sweep", "period_map", "RESULT_STATUS",
-           "SWEEP_STATUS"]
+__all__ = ["ExactResult", "ExactSweep", "ExactBranch", "ShootingProblem", "steady_state", "sweep", "branch",
+           "period_map", "RESULT_STATUS", "SWEEP_STATUS"]
 
 #: ExactResult.status: the statuses it can return (:class:`driveline.response.Status`) and their words
 RESULT_STATUS = {
@@ -108,19 +108,38 @@ class _Mode:
         """The particular solution's terms for this excitation frequency [rad/s]."""
         if self._omega == omega:
             return
-        nus, cols = [0.0], []
+        nus, cols, ks = [0.0], [], [0]
         lam = self.lam
         with np.errstate(divide="ignore", invalid="ignore"):
             P0 = np.where(self.zero, 0.0, -self.beta0 / np.where(self.zero, 1.0, lam))
         cols.append(P0)
         for k, bp, bm in self.beta:
-            for nu, b in ((k * omega, bp), (-k * omega, bm)):
-                nus.append(nu)
-                cols.append(b / (1j * nu - lam))
+            for kk, b in ((k, bp), (-k, bm)):
+                nus.append(kk * omega)
+                ks.append(kk)
+                cols.append(b / (1j * kk * omega - lam))
         self.nu = np.array(nus)
         self.P = np.ascontiguousarray(np.array(cols).T)   # (2n, n_nu)
+        # the omega-sensitivity's particular solution: the forcing beta e^{i k omega t} differentiated in
+        # omega is beta (i k t) e^{i k omega t}, whose particular solution is P (i k) (t - 1/(i nu - lam))
+        ik = 1j * np.array(ks, dtype=float)
+        denom = 1j * self.nu[None, :] - lam[:, None]
+        denom = np.where(ik[None, :] == 0, 1.0, denom)
+        self._Sik = self.P * ik[None, :]
+        self._Sik_d = self._Sik / denom
         self.secular = np.where(self.zero, self.beta0, 0.0)
         self._omega = omega
+
+    def sensitivity(self, S0: NDArray, t0: float, tau: float) -> NDArray:
+        """The omega-sensitivity of the state, ``dy/domega`` at fixed t [state units s], carried from
+        t0 to t0 + tau through this mode (closed form, modal coordinates)."""
+        def sp(t):
+            e = np.exp(1j * self.nu * t)
+            return self._Sik @ (t * e) - self._Sik_d @ e
+
+        s0 = self.Vinv @ S0
+        s1 = np.exp(self.lam * tau) * (s0 - sp(t0)) + sp(t0 + tau)
+        return (self.V @ s1).real
 
     def start(self, t0: float, y0: NDArray) -> NDArray:
         """The homogeneous coefficients c of a segment starting at (t0, y0)."""
@@ -398,7 +417,8 @@ def period_map(system: MechanicalSystem, y0: NDArray, omega_bar: float, t0: floa
         ``y`` (the state after the periods), ``events`` (list of
         (t, element, boundary, direction, velocity)), ``segments`` (list of
         (t_start, t_end, mode pieces, homogeneous coefficients)), ``monodromy``
-        (the derivative of the map, if asked), ``chattering`` (bool).
+        (the derivative of the map, if asked), ``domega_bar`` (with the monodromy, over one period from
+        t = 0: the derivative of the final state in omega_bar, in closed form), ``chattering`` (bool).
     """
     with np.errstate(over="ignore", invalid="ignore"):   # an exploding orbit is reported, not warned
         return _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex)
@@ -413,6 +433,7 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
     t = t0
     pieces = ex.pieces_of(y)
     Phi = np.eye(2 * ex.n) if monodromy else None
+    S = np.zeros(2 * ex.n) if monodromy else None
     events: list[_Event] = []
     segments = []
     touches: list = []
@@ -429,6 +450,7 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
         y_new, yd_minus = y_new[:, 0], yd_minus[:, 0]
         if monodromy:
             Phi = mode.transition(tau) @ Phi
+            S = mode.sensitivity(S, t, tau)   # continuous across events: the vector field is
         if not np.all(np.isfinite(y_new)):
             return {"y": y_new, "events": events, "segments": segments, "monodromy": Phi, "chattering": False,
                     "finite": False, "touches": touches}
@@ -456,8 +478,39 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
         if len(events) > max_events * periods:
             chattering = True
             break
-    return {"y": y, "events": events, "segments": segments, "monodromy": Phi, "chattering": chattering,
-            "finite": True, "touches": touches}
+    out = {"y": y, "events": events, "segments": segments, "monodromy": Phi, "chattering": chattering,
+           "finite": True, "touches": touches}
+    if monodromy and periods == 1 and t0 == 0.0 and segments:
+        # d y(T) / d omega_bar with T = 2 pi / omega: the sensitivity at fixed t, and the shift of the end
+        a, b, last, c = segments[-1]
+        mode = ex.mode(last)
+        mode.at_frequency(omega)
+        _, yd_end = mode.state(c, a, np.array([b - a]))
+        out["domega_bar"] = (S + yd_end[:, 0] * (-T / omega)) * system.omega_ref
+    return out
+
+
+def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
+    """How far the orbit is from a grazing: the smallest distance of an extremum of an element's
+    deflection to a breakpoint of its law, relative to the law's largest breakpoint (0 at a grazing:
+    a contact born or vanishing inside the period)."""
+    best = math.inf
+    n = ex.n
+    for (t0, t1, pieces, c) in segments:
+        mode = ex.mode(pieces)
+        mode.at_frequency(omega)
+        m = max(8, int(math.ceil((t1 - t0) * mode.fastest / 0.4)) + 1)
+        tau = np.linspace(0.0, t1 - t0, m)
+        for e, b in enumerate(ex.breaks):
+            if not b.size:
+                continue
+            a = np.ascontiguousarray(ex.D[e] @ mode.V[:n])
+            args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, a)
+            _, wd = _deflection_grid(t1 - t0, m, *args)
+            for j in np.nonzero(np.sign(wd[:-1]) != np.sign(wd[1:]))[0]:
+                w = _deflection_at(_bracketed_root(tau[j], tau[j + 1], *args, 0.0, -1.0, True), *args)[0]
+                best = min(best, float(np.min(np.abs(b - w))) / ex.v_ref[e])
+    return best
 
 
 @dataclass
@@ -667,17 +720,23 @@ def steady_state(
     else:
         status = Status.CONVERGED if res <= rtol else Status.MAX_ITER
     status = Status(status)
+    msg = (f" ({it} shooting iterations, {len(out['events'])} events per period)" if status == 0
+           else f" (scaled residual {res:.2g}, tolerance {rtol:g})")
+    return _result(system, ex, y, w, out, status, msg, it, res, counts, t_start, settings)
+
+
+def _result(system, ex: _Exact, y: NDArray, w: float, out: dict, status: Status, msg: str, it: int, res: float,
+            counts: dict[str, int], t_start: float, settings: dict[str, Any]) -> ExactResult:
+    """The ExactResult of a period map ``out`` from the state ``y`` at omega_bar ``w``."""
     events = pd.DataFrame([e.__dict__ for e in out["events"]],
                           columns=["t", "element", "boundary", "direction", "velocity"]) if out else pd.DataFrame()
     mult = np.linalg.eigvals(out["monodromy"]) if status == 0 else None
     grazing = bool(out is not None and out["touches"])
     if len(events):
-        v_ref = ex.v_ref[events["element"].to_numpy()] * omega
+        v_ref = ex.v_ref[events["element"].to_numpy()] * w * system.omega_ref
         grazing = grazing or bool(np.any(np.abs(events["velocity"].to_numpy()) < 1e-6 * v_ref))
-    msg = RESULT_STATUS[status] + (f" ({it} shooting iterations, {len(events)} events per period)"
-                                   if status == 0 else f" (scaled residual {res:.2g}, tolerance {rtol:g})")
-    return ExactResult(system, y, w, status == 0, status, msg, it, res, events, mult, None, grazing,
-                       counts["nfev"], counts["njev"], time.perf_counter() - t_start, settings,
+    return ExactResult(system, y, w, status == 0, status, RESULT_STATUS[status] + msg, it, res, events, mult, None,
+                       grazing, counts["nfev"], counts["njev"], time.perf_counter() - t_start, settings,
                        out["segments"] if out else [], ex)
 
 
@@ -736,3 +795,266 @@ def sweep(system: MechanicalSystem, omega_bar: NDArray | list[float], direction:
     pts, elapsed = response.point_sweep(functools.partial(_solve_point, system, kwargs), w, direction,
                                         executor, progress, retry_fresh=True)
     return ExactSweep(pts, direction, elapsed, {"omega_bar": w.tolist(), **kwargs}, system=system)
+
+
+# --------------------------------------------------------------------------
+# the exact branch, continued
+# --------------------------------------------------------------------------
+class ShootingProblem:
+    """The periodic orbits of the exact system as the zeros of ``r(u, omega_bar) = (P(y0) - y0) / s``.
+
+    ``P`` is the event-driven period map, ``y0 = s u`` the state at t = 0 in
+    units of ``s = (x_scale, x_scale omega_ref)``. Its derivatives are in closed
+    form: in ``u`` the monodromy matrix (transition and saltation matrices)
+    less the identity, in omega_bar the omega-sensitivity carried through every
+    segment and the shift of the period's end (``period_map``'s
+    ``domega_bar``). A callable of the continuation's kind: ``(r, dr/du,
+    dr/domega_bar)``; the last period map is kept, so that the orbit a
+    continuation accepts is not integrated again.
+    """
+
+    def __init__(self, system: MechanicalSystem, max_events: int = 2000) -> None:
+        self.system, self.max_events = system, max_events
+        self.ex = _Exact(system)
+        self.s = np.concatenate([self.ex.x_scale, self.ex.x_scale * system.omega_ref])
+        self.maps = 0
+        self._last: tuple[bytes, float, bool, dict] | None = None
+
+    def map(self, u: NDArray, omega_bar: float, monodromy: bool = True) -> dict[str, Any]:
+        key = np.asarray(u, dtype=float).tobytes()
+        if self._last is not None and self._last[0] == key and self._last[1] == omega_bar and (
+                self._last[2] or not monodromy):
+            return self._last[3]
+        self.maps += 1
+        o = period_map(self.system, u * self.s, omega_bar, monodromy=monodromy, max_events=self.max_events,
+                       _ex=self.ex)
+        self._last = (key, omega_bar, monodromy, o)
+        return o
+
+    def __call__(self, u: NDArray, omega_bar: float, jacobian: bool = True):
+        if not omega_bar > 0:   # a corrector that wandered: not finite, so Newton stops with a status
+            nan = np.full(u.size, np.nan)
+            return nan, (np.full((u.size, u.size), np.nan) if jacobian else None), (nan if jacobian else None)
+        o = self.map(u, omega_bar, jacobian)
+        if not o["finite"] or o["chattering"]:
+            nan = np.full(u.size, np.nan)
+            return nan, (np.full((u.size, u.size), np.nan) if jacobian else None), (nan if jacobian else None)
+        r = o["y"] / self.s - u
+        if not jacobian:
+            return r, None, None
+        J = (o["monodromy"] - np.eye(u.size)) * self.s[None, :] / self.s[:, None]
+        return r, J, o["domega_bar"] / self.s
+
+
+@dataclass
+class ExactBranch:
+    """The exact branch of periodic orbits over a range of omega_bar, continued through its folds.
+
+    Attributes
+    ----------
+    points : list of ExactResult
+        The orbits along the path (omega_bar may turn back at folds), each with
+        its events, multipliers and stability.
+    success : bool
+        ``status == 0``.
+    status : SweepStatus
+        As for a harmonic balance sweep: 0 the end of the range reached; 2 the
+        step fell below h_min; 3 the maximum number of steps; 4 the branch
+        turned back through the start; 5 the start did not converge.
+    message : str
+    folds : DataFrame
+        Every fold, located: ``omega_bar``, ``bracket``, ``kind`` ("upper": the
+        branch turns back to lower omega_bar, "lower": to higher), ``index``
+        (the point before it).
+    stability_changes : DataFrame
+        Every change of the number of unstable multipliers, located on the
+        branch: ``omega_bar``, ``unstable_before``, ``unstable_after``, the
+        crossing multiplier (``multiplier_abs``, ``multiplier_arg_rad``) and
+        ``kind`` (+1: "fold", -1: "period doubling", else "Neimark-Sacker"),
+        ``bracket``.
+    grazing : DataFrame
+        Every change of the number of contact events per period, located on
+        the branch: ``omega_bar``, ``events_before``, ``events_after``,
+        ``bracket``.
+    settings : dict
+    elapsed : float
+        Wall time [s].
+    """
+
+    points: list[ExactResult]
+    success: bool
+    status: int
+    message: str
+    folds: pd.DataFrame = field(default_factory=pd.DataFrame)
+    stability_changes: pd.DataFrame = field(default_factory=pd.DataFrame)
+    grazing: pd.DataFrame = field(default_factory=pd.DataFrame)
+    settings: dict[str, Any] = field(default_factory=dict)
+    elapsed: float = 0.0
+    system: Any = field(default=None, repr=False)
+
+    def to_frame(self) -> pd.DataFrame:
+        """One row per point of the path, with the columns of the sweep tables, plus ``events`` (per
+        period), ``grazing`` and ``unstable`` (the number of multipliers outside the unit circle)."""
+        pts = self.points
+        return response.frame(self.system, pts, extra={"events": [len(p.events) for p in pts],
+                                                       "grazing": [p.grazing for p in pts],
+                                                       "unstable": [p.unstable_multipliers for p in pts]})
+
+    def at(self, omega_bar: float) -> list[ExactResult]:
+        """Every orbit of the branch at one frequency (one per sheet), solved there by shooting from the
+        orbits of the path on either side; empty where the branch does not reach ``omega_bar``."""
+        w = _v.positive_float("omega_bar", omega_bar)
+        out = [q for q in self.points if q.omega_bar == w]
+        for a, b in zip(self.points, self.points[1:]):
+            if not min(a.omega_bar, b.omega_bar) < w < max(a.omega_bar, b.omega_bar):
+                continue
+            f = (w - a.omega_bar) / (b.omega_bar - a.omega_bar)
+            r = steady_state(self.system, w, y0=(1 - f) * a.y0 + f * b.y0, **self.settings.get("solve", {}))
+            if r.success and not any(np.allclose(r.y0, q.y0, rtol=1e-7, atol=0) for q in out):
+                out.append(r)
+        return out
+
+
+class _GrazingStep:
+    """The step limit of the exact branch's continuation: a fraction of the distance to the next grazing,
+    estimated from the rate at which :func:`contact_margin` shrinks (the period map is smooth between
+    grazings, its derivative only Hölder-continuous at them; see
+    :class:`driveline.hbm.sweeps.GrazingStep` for the same rule on the harmonic balance)."""
+
+    def __init__(self, prob: ShootingProblem, fraction: float = 0.9, floor: float = 1e-7) -> None:
+        self.prob, self.fraction, self.floor = prob, fraction, floor
+        self.prev: tuple[NDArray, float] | None = None
+        self.accepted: list[dict] = []    # the period map of every point the continuation accepted
+
+    def __call__(self, u: NDArray, lam: float) -> float:
+        o = self.prob.map(u, lam, True)          # the corrector's last map (kept), with its monodromy
+        self.accepted.append(o)
+        m = contact_margin(self.prob.ex, o["segments"], lam * self.prob.system.omega_ref)
+        here = np.concatenate([u, [lam]])
+        limit = math.inf
+        if self.prev is not None:
+            ds = float(np.linalg.norm(here - self.prev[0]))
+            rate = (self.prev[1] - m) / ds if ds > 0 else 0.0
+            if rate > 0 and math.isfinite(m):
+                d = m / rate
+                limit = self.fraction * d if d > self.floor else 3.0 * self.floor
+        self.prev = (here, m)
+        return limit
+
+
+def _crossing(mu_before: NDArray, mu_after: NDArray) -> complex:
+    """The multiplier that crossed the unit circle between two points: the one of the later point
+    nearest it (in modulus)."""
+    m = mu_after if mu_after is not None else mu_before
+    return complex(m[np.argmin(np.abs(np.abs(m) - 1.0))])
+
+
+def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5), direction: str = "up",
+           step: float = 0.005, h_min: float = 1e-9, h_max: float | None = None, tol: float = 1e-10,
+           max_iter: int = 8, max_steps: int = 20000, max_events: int = 2000,
+           progress: Callable[[float], None] | None = None) -> ExactBranch:
+    """The exact branch of periodic orbits over a range, by pseudo-arclength continuation of the shooting
+    problem (:class:`ShootingProblem`): through its folds and its unstable stretches, with every fold,
+    change of stability and grazing (a contact born or vanishing inside the period) located.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        With piecewise-linear laws only.
+    omega_bar : (float, float)
+        The range ``(low, high)``.
+    direction : {"up", "down"}
+    step, h_min, h_max : float
+        Initial, smallest and largest continuation step (scaled state and
+        omega_bar); ``h_max`` defaults to 10 * step.
+    tol : float
+        Corrector tolerance on the 2-norm of the scaled residual.
+    max_iter, max_steps : int
+        Corrector iterations per step; most steps.
+    max_events : int
+        Events per period beyond which an orbit is chattering.
+    progress : callable, optional
+        Called with omega_bar after every accepted point.
+
+    Returns
+    -------
+    ExactBranch
+    """
+    from .continuation import locate_change, locate_fold, pseudo_arclength
+    from .response import SweepStatus
+
+    t_start = time.perf_counter()
+    try:
+        lo, hi = (float(v) for v in omega_bar)
+    except (TypeError, ValueError):
+        _v.fail("omega_bar", "a pair (low, high)", omega_bar)
+    for x in (lo, hi):
+        _v.positive_float("omega_bar", x)
+    if not lo < hi:
+        _v.fail("omega_bar", "a range (low, high) with low < high", (lo, hi))
+    direction = _v.choice("direction", direction, ("up", "down"))
+    w0, w1 = (lo, hi) if direction == "up" else (hi, lo)
+    step = _v.real("step", step, positive=True)
+    h_max = 10 * step if h_max is None else _v.real("h_max", h_max, positive=True)
+    settings = {"omega_bar": (lo, hi), "direction": direction, "step": step, "h_min": h_min, "h_max": h_max,
+                "tol": tol, "max_iter": max_iter, "max_steps": max_steps, "max_events": max_events,
+                "solve": {"max_events": max_events}}
+    first = steady_state(system, w0, max_events=max_events)
+    if not first.success:
+        return ExactBranch([], False, SweepStatus.START_FAILED, f"the start point did not converge: {first.message}",
+                           settings=settings, elapsed=time.perf_counter() - t_start, system=system)
+    prob = ShootingProblem(system, max_events)
+    limit = _GrazingStep(prob)
+    path = pseudo_arclength(prob, first.y0 / prob.s, w0, (w0, w1), tol=tol, h0=step, h_min=h_min, h_max=h_max,
+                            max_steps=max_steps, max_iter=max_iter, target_iter=3, progress=progress, max_halvings=4,
+                            step_limit=limit)
+    counts = {"nfev": 0, "njev": 0}
+    # the maps of the accepted points (the limiter saw every one but the first and the last)
+    maps = {np.asarray(u, dtype=float).tobytes(): o for u, o in zip(path.u[1:], limit.accepted)}
+
+    def orbit(u: NDArray, w: float) -> ExactResult:
+        o = maps.get(np.asarray(u, dtype=float).tobytes())
+        if o is None or not o["finite"]:
+            o = prob.map(u, w)
+        res = float(np.max(np.abs(o["y"] / prob.s - u)))
+        return _result(system, prob.ex, u * prob.s, w, o, Status.CONVERGED, " (on the continued branch, "
+                       f"{len(o['events'])} events per period)", 0, res, counts, time.perf_counter(), settings)
+
+    pts = [orbit(u, w) for u, w in zip(path.u, path.lam)]
+    U = [np.concatenate([u, [w]]) for u, w in zip(path.u, path.lam)]
+
+
+    def unstable(v: NDArray, _=None) -> int:
+        return _stability.unstable_count(np.linalg.eigvals(prob.map(v[:-1], v[-1])["monodromy"]))
+
+    folds, changes, grazes = [], [], []
+    T = path.tangents
+    for i in range(len(U) - 1):
+        a, b = U[i], U[i + 1]
+        if np.sign(T[i][-1]) != np.sign(T[i + 1][-1]) and T[i][-1] != 0:
+            point, bracket, _ = locate_fold(prob, a, T[i], b, tol=1e-8)
+            folds.append({"omega_bar": float(point[-1]), "bracket": bracket, "index": i,
+                          "kind": "upper" if T[i][-1] > 0 else "lower"})
+        if pts[i].unstable_multipliers != pts[i + 1].unstable_multipliers:
+            before, after, _, bracket, _ = locate_change(prob, a, T[i], b, unstable, tol=1e-6)
+            mu = _crossing(None, np.linalg.eigvals(prob.map(after[:-1], after[-1])["monodromy"]))
+            ang = abs(float(np.angle(mu)))
+            kind = "fold" if ang < 0.1 else ("period doubling" if ang > math.pi - 0.1 else "Neimark-Sacker")
+            changes.append({"omega_bar": float(0.5 * (before[-1] + after[-1])), "index": i,
+                            "unstable_before": pts[i].unstable_multipliers,
+                            "unstable_after": pts[i + 1].unstable_multipliers,
+                            "multiplier_abs": float(abs(mu)), "multiplier_arg_rad": float(np.angle(mu)),
+                            "kind": kind, "bracket": bracket})
+        if len(pts[i].events) != len(pts[i + 1].events):
+            # the step limit brings the points next to every grazing: the two around it bracket it
+            grazes.append({"omega_bar": float(0.5 * (a[-1] + b[-1])), "index": i,
+                           "events_before": len(pts[i].events), "events_after": len(pts[i + 1].events),
+                           "bracket": abs(float(b[-1] - a[-1]))})
+    status = {0: SweepStatus.COMPLETE, 1: SweepStatus.STEP_MIN, 2: SweepStatus.MAX_STEPS,
+              3: SweepStatus.TURNED_BACK}[path.status]
+    settings["period_maps"] = prob.maps
+    return ExactBranch(pts, status == 0, status, path.message, pd.DataFrame(folds, columns=[
+        "omega_bar", "bracket", "index", "kind"]), pd.DataFrame(changes, columns=[
+        "omega_bar", "index", "unstable_before", "unstable_after", "multiplier_abs", "multiplier_arg_rad", "kind",
+        "bracket"]), pd.DataFrame(grazes, columns=["omega_bar", "index", "events_before", "events_after", "bracket"]),
+        settings, time.perf_counter() - t_start, system)

@@ -176,12 +176,13 @@ def sweep(
     max_iter: int = 8,
     stability: bool | str = True,
     max_steps: int = 20000,
-    h_min: float = 1e-6,
+    h_min: float | None = None,
     h_max: float | None = None,
     restart: bool = False,
     stop_on_failure: bool = False,
     progress: Callable[[float], None] | None = None,
     aft: str = "auto",
+    guess: NDArray | HBMResult | None = None,
 ) -> HBMSweep:
     """Frequency sweep of the periodic response by harmonic balance.
 
@@ -225,7 +226,9 @@ def sweep(
     h_min, h_max : float
         Limits of the arclength step, measured in the scaled unknowns (each
         coordinate divided by ``system.x_scale``) and omega_bar; ``h_max``
-        defaults to 10 * step.
+        defaults to 10 * step, ``h_min`` to 1e-6 for the sampled AFT and 1e-10
+        for the exact projection (whose steps shrink to the distance of each
+        grazing they pass, :class:`GrazingStep`).
     restart : bool
         On a failure, try a fresh :func:`~driveline.hbm.solve` (linearised
         guess, then the amplitude homotopy) a step further on, up to 20
@@ -242,6 +245,10 @@ def sweep(
         (:class:`HarmonicBalance`): by default exactly for piecewise-linear
         laws (no sampling: ``n_time`` then only sets the samples of the
         tables, and is not doubled), by the sampled AFT otherwise.
+    guess : ndarray or HBMResult, optional
+        Coefficients to start the first point from (as :func:`~driveline.hbm.solve`'s
+        ``guess``; for example the truncated Fourier series of an exact orbit).
+        Default: the linearised solution, then the amplitude homotopy.
 
     Returns
     -------
@@ -269,20 +276,21 @@ def sweep(
         n_time=default_n_time(N) if n_time is None else n_time, method=method, step=step,
         tol=_v.real("tol", tol, positive=True),
         max_iter=_v.integer("max_iter", max_iter, 1, hint="pass the Newton iterations per point"),
-        stability=mode, max_steps=_v.integer("max_steps", max_steps, 1), h_min=_v.real("h_min", h_min, positive=True),
+        stability=mode, max_steps=_v.integer("max_steps", max_steps, 1),
+        h_min=math.nan if h_min is None else _v.real("h_min", h_min, positive=True),
         h_max=10 * step if h_max is None else _v.real("h_max", h_max, positive=True), restart=bool(restart),
         stop_on_failure=bool(stop_on_failure), aft=_v.choice("aft", aft, AFT))
     hb0 = HarmonicBalance(system, N, nu, cfg.n_time, cfg.aft)
-    cfg = replace(cfg, aft=hb0.aft)
+    cfg = replace(cfg, aft=hb0.aft, h_min=cfg.h_min if h_min is not None else (1e-10 if hb0.aft == "exact" else 1e-6))
     if n_time is not None or hb0.aft == "exact":
-        return _sweep_once(hb0, cfg, progress)
+        return _sweep_once(hb0, cfg, progress, guess)
     # the default samples, doubled (twice at most) while the path does not reach the end of
     # the range: coarse sampling of a sharp force can put corners into the branch
     tried = []
     for factor in AUTO_N_TIME:
         c = replace(cfg, n_time=factor * cfg.n_time // AUTO_N_TIME[0])
         out = _sweep_once(hb0 if factor == AUTO_N_TIME[0] else HarmonicBalance(system, N, nu, c.n_time, c.aft), c,
-                          progress)
+                          progress, guess)
         tried.append({"n_time": c.n_time, "status": int(out.status)})
         if out.status in (SweepStatus.COMPLETE, SweepStatus.WITH_FAILURES):
             break
@@ -290,10 +298,10 @@ def sweep(
     return out
 
 
-def _sweep_once(hb: HarmonicBalance, cfg: SweepSettings, progress) -> HBMSweep:
+def _sweep_once(hb: HarmonicBalance, cfg: SweepSettings, progress, guess=None) -> HBMSweep:
     """One sweep at the samples of ``hb`` (see :func:`sweep`)."""
     settings = cfg.record()
-    first = solve(hb.system, cfg.start, tol=cfg.tol, stability=False, hb=hb)
+    first = solve(hb.system, cfg.start, tol=cfg.tol, stability=False, hb=hb, guess=guess)
     if not first.success:
         return HBMSweep([], False, SweepStatus.START_FAILED,
                         f"{SWEEP_STATUS[SweepStatus.START_FAILED]} (omega_bar = {cfg.start}): {first.message}",
@@ -333,9 +341,10 @@ class GrazingStep:
         limit = math.inf
         if self.prev is not None:
             ds = float(np.linalg.norm(here - self.prev[0]))
-            rate = (self.prev[1] - m) / ds if ds > 0 else np.zeros(2)
+            both = np.isfinite(m) & np.isfinite(self.prev[1])
+            rate = np.where(both, self.prev[1] - np.where(both, m, 0.0), 0.0) / ds if ds > 0 else np.zeros(2)
             with np.errstate(divide="ignore", invalid="ignore"):
-                dist = np.where((rate > 0) & np.isfinite(m), m / rate, math.inf)
+                dist = np.where((rate > 0) & both, m / rate, math.inf)
             d = float(np.min(dist))
             limit = self.fraction * d if d > self.floor else 3.0 * self.floor
         self.prev = (here, m)
