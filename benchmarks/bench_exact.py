@@ -24,7 +24,6 @@ import numpy as np
 
 import driveline as dl
 from driveline import exact, ns
-from driveline.studies.effect import _ivp_period
 
 GRID = np.round(np.linspace(0.5, 1.5, 101), 12)
 POINTS = (0.825, 1.0, 1.1)
@@ -36,7 +35,7 @@ def ivp_at_same_accuracy(s, r, w):
     scale = np.concatenate([s.x_scale, s.x_scale * w * s.omega_ref])
     t_ex = np.sort(r.events["t"].to_numpy())
     for rtol in RTOLS:
-        ref = _ivp_period(s, r.y0, w, rtol=rtol, max_step_per_period=None)
+        ref = ns.reference_period(s, r.y0, w, rtol=rtol, max_step_per_period=None)
         if len(ref["events"]) != len(t_ex):
             continue
         e_t = np.max(np.abs(ref["events"] - t_ex)) / ref["T"] if len(t_ex) else 0.0

@@ -38,6 +38,7 @@ parts:
       - file: exact_reference
       - file: smoothing_convergence
       - file: effect_of_smoothing
+      - file: hbm_without_smoothing
       - file: system_files
       - file: rattle_maps
   - caption: About this companion

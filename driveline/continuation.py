@@ -24,8 +24,14 @@ from . import _validate as _v
 from ._newton import newton
 
 __all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_change",
+           "ORIENT_CONTINUOUS",
            "locate_fold", "MESSAGES", "END",
            "STEP_MIN", "MAX_STEPS", "TURNED_BACK"]
+
+#: the cosine between successive tangents above which a change of the bordered determinant's sign is
+#: taken for a branch point crossed (the sign of travel follows it) rather than a turn (the tangent is
+#: reversed): a symmetric system's branch crosses its symmetry-breaking points with a continuous tangent
+ORIENT_CONTINUOUS = 0.999
 
 #: ContinuationPath.status values
 END, STEP_MIN, MAX_STEPS, TURNED_BACK = 0, 1, 2, 3
@@ -332,9 +338,8 @@ def pseudo_arclength(
     prev = np.zeros(n + 1)
     prev[n] = direction
     t = tangent(Ju, Jl, prev)
-    # the direction of travel: the sign of the bordered determinant, followed along smooth stretches and
-    # decisive at a turn sharp within one step (the grazings of a piecewise-linear law), where the
-    # tangents' agreement alone reversed the path
+    # the direction of travel: the sign of the bordered determinant (the tangents' agreement alone
+    # reversed the path at turns sharp within one step, as at the grazings of a piecewise-linear law)
     orient = orientation(Ju, Jl, t)
     path.u.append(u.copy())
     path.lam.append(lam)
@@ -354,13 +359,13 @@ def pseudo_arclength(
             JG = res.jacobian
             t_new = tangent(JG[:n, :n], JG[:n, n], t)
             o_new = orientation(JG[:n, :n], JG[:n, n], t_new)
-            if t_new @ t >= 0.99:
+            if t_new @ t >= ORIENT_CONTINUOUS:
                 # the tangent is continuous: the determinant's sign is the one of travel (it changes
                 # where the path crossed a branch point, as a symmetric system's branch does)
                 orient = o_new if o_new != 0.0 else orient
             elif orient != 0.0 and o_new != 0.0 and o_new != orient:
-                # a sharp turn within one step: the tangents' agreement cannot tell forward from back; the
-                # bordered determinant's sign, constant along a regular branch, can
+                # the bordered determinant's sign, constant along a regular branch, says which way is
+                # forward, however sharp the turn within the step (the tangents' agreement cannot tell)
                 t_new = -t_new
             if t_new @ t < min_cos and h > h_min:
                 # a sharp turn: retry shorter, down to h_min, where a genuine

@@ -31,8 +31,7 @@ def test_branch_gap_profile_is_the_gap_at_each_frequency():
 
 def test_a_small_convergence_study_converges(p):
     st = effect.smoothing_convergence(p, omega_bars=(1.0,), eps2_values=(1e-6, 1e-7, 1e-8),
-                                      sigmas=(1e6, 1e7, 1e8), ppm=96, harmonics=(6, 10), n_time=2048,
-                                      workers=1)
+                                      sigmas=(1e6, 1e7, 1e8), ppm=96, workers=1)
     ns = st.frames["ns"]
     assert ns["success"].all()
     for m, g in ns.groupby("model"):
@@ -41,11 +40,7 @@ def test_a_small_convergence_study_converges(p):
         assert np.all(np.diff(err) < 0), (m, err)
     o = st.frames["orders"]
     assert (o["order_delta2_min"] > 0.5).all()
-    hb = st.frames["hbm_exact"]
-    assert hb["success"].all() and hb["rms_truncation_delta2_rel"].is_monotonic_decreasing
-    assert (hb["rms_delta2_rel"] >= hb["rms_truncation_delta2_rel"] - 1e-12).all()  # never beats the series
     assert set(st.claims["status"]) <= {"confirmed", "refuted"}
-    assert st.settings["contact_harmonic"] > 10
 
 
 def test_settings_build_the_system_they_name(p):

@@ -13,6 +13,7 @@ module                      drawings (each named as the study it draws)
                             ``fig14_eps2_accuracy``
 ``mechanism``               ``why_hbm_fails``
 ``effect``                  ``exact_reference``, ``smoothing_convergence``, ``smoothing_effect``
+``unsmoothed``              ``hbm_without_smoothing``
 ``maps``                    ``rattle_map`` (of a map's table: the book and the command line)
 ==========================  ==============================================================
 
@@ -35,6 +36,7 @@ from . import (
     mechanism,
     model,
     smoothing,
+    unsmoothed,
 )
 from ._style import (
     DPI,
@@ -70,14 +72,15 @@ from .smoothing import (
     fig05_model3_eps2,
     fig06_model_comparison,
 )
+from .unsmoothed import hbm_without_smoothing
 
 #: the drawing modules, in the order of the studies
-MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, effect, maps)
+MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, effect, unsmoothed, maps)
 
 __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the_page", "show_claims",
            "use_book_style",
            # the drawings (every name of the modules' __all__; tests/test_plotting.py checks)
-           "fig02_mesh_force", "fig03_unit_steps", "fig04_model3_order", "fig05_model3_eps2", "fig06_model_comparison", "fig07_model_sweeps", "fig13_eps2_effect", "fig08_hbm_vs_ns", "fig09_time_histories", "fig10_mesh_force", "fig11_spectra_delta2", "fig12_spectra_force", "ns_accuracy", "table3_feasibility", "table3_sigma", "table4_min_eps2", "fig14_eps2_accuracy", "why_hbm_fails", "exact_reference", "smoothing_convergence", "smoothing_effect", "rattle_map"]
+           "fig02_mesh_force", "fig03_unit_steps", "fig04_model3_order", "fig05_model3_eps2", "fig06_model_comparison", "fig07_model_sweeps", "fig13_eps2_effect", "fig08_hbm_vs_ns", "fig09_time_histories", "fig10_mesh_force", "fig11_spectra_delta2", "fig12_spectra_force", "ns_accuracy", "table3_feasibility", "table3_sigma", "table4_min_eps2", "fig14_eps2_accuracy", "why_hbm_fails", "exact_reference", "smoothing_convergence", "smoothing_effect", "hbm_without_smoothing", "rattle_map"]
 
 
 def drawing(name: str) -> Callable:

@@ -59,10 +59,10 @@ def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figur
 @for_the_page
 def smoothing_convergence(study: Study) -> Figure:
     """(a) Model III's NS error against eps2, (b) Models I, II's against 1/sigma_g, log-log, with the
-    observed orders; (c) the HBM of the exact law against N, with the best an N-term series can do."""
+    observed orders."""
     use_book_style()
-    ns, orders, hb = study.frames["ns"], study.frames["orders"], study.frames["hbm_exact"]
-    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.3))
+    ns, orders = study.frames["ns"], study.frames["orders"]
+    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.3))
     marks = {w: m for w, m in zip(sorted(ns["omega_bar"].unique()), ("o", "s", "^", "v"))}
     for ax, models, xl in ((axes[0], ("III",), r"$\varepsilon_2$ [mm]"),
                            (axes[1], ("I", "II"), r"$1/\sigma_g$ [mm]")):
@@ -81,23 +81,6 @@ def smoothing_convergence(study: Study) -> Figure:
         ax.legend(fontsize=7)
     axes[0].set_title("(a) NS of Model III as $\\varepsilon_2 \\to 0$", fontsize=10)
     axes[1].set_title("(b) NS of Models I, II as $\\sigma_g \\to \\infty$", fontsize=10)
-    c = axes[2]
-    ok = hb[hb["success"]]
-    c.loglog(ok["harmonics"], ok["rms_delta2_rel"], "o-", color="tab:blue", label="HBM of the exact law")
-    c.loglog(hb["harmonics"], hb["rms_truncation_delta2_rel"], "--", color="0.5",
-             label="the exact orbit's own N-term series")
-    bad = hb[~hb["success"]]
-    if len(bad):
-        floor = float(np.nanmin(hb["rms_truncation_delta2_rel"])) * 0.5
-        c.loglog(bad["harmonics"], np.full(len(bad), floor), "x", color="tab:red", ms=7,
-                 label="no convergence")
-    c.axvline(study.settings["contact_harmonic"], color="0.6", lw=0.8)
-    c.annotate("contact mode", (study.settings["contact_harmonic"], c.get_ylim()[1]), fontsize=7,
-               rotation=90, va="top", ha="right", color="0.4")
-    c.set_xlabel("harmonics N")
-    c.set_ylabel(r"RMS of $\delta_2(t) - \delta_2^{exact}(t)$ / (b/2)")
-    c.set_title(f"(c) HBM, no smoothing, $\\bar\\omega$ = {study.settings['hbm_omega_bar']:g}", fontsize=10)
-    c.legend(fontsize=7)
     fig.tight_layout()
     return fig
 

@@ -10,6 +10,7 @@ module              chapters
 ``feasibility_study`` Tables 3 and 4, Fig. 14: when the HBM converges, under which procedure
 ``mechanism``       why it fails: folds, grazing events, failures matched to them
 ``effect``          beyond the paper: the backlash solved exactly, and what each smoothing costs
+``unsmoothed``      beyond the paper: harmonic balance without smoothing, against the exact branch
 ``maps``            beyond the paper: rattle maps of the paper's driveline and of one from a file
 ==================  ======================================================
 
@@ -55,6 +56,7 @@ from .mechanism import failure_diagnosis, why_hbm_fails
 from .model import fig02_mesh_force, model_summary
 from .registry import REGISTRY, Chapter, chapter
 from .smoothing import fig03_unit_steps, fig04_model3_order, fig05_model3_eps2, fig06_model_comparison
+from .unsmoothed import fold_origins, hbm_without_smoothing
 
 __all__ = [
     "Study", "BranchGap", "branch_gap", "branch_values", "crossings", "impact_bands",
@@ -68,5 +70,5 @@ __all__ = [
     "paper_table3", "paper_table4", "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy",
     "failure_diagnosis", "why_hbm_fails",
     "exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order",
-    "rattle_maps",
+    "rattle_maps", "hbm_without_smoothing", "fold_origins",
 ]

@@ -7,8 +7,8 @@ Three studies:
   ``solve_ivp`` (DOP853, rtol 1e-13) with its contact events located;
 * :func:`smoothing_convergence`: the smoothed models' numerical simulation
   converging to the exact solution as eps2 -> 0 (Model III) and sigma_g ->
-  infinity (Models I and II), with the observed order; and the harmonic
-  balance of the exact law converging as N grows;
+  infinity (Models I and II), with the observed order (the harmonic balance
+  of the exact law is :mod:`driveline.studies.unsmoothed`);
 * :func:`smoothing_effect`: for every smoothing model and parameter, and for
   the HBM at N = 6-12 and the NS, the error of the extremes of delta1,
   delta2 and F_gu against the exact solution over omega_bar in [0.5, 1.5],
@@ -123,51 +123,14 @@ def _ns_task(params: DrivelineParams, key: str, value: float, omega_bar: float, 
             "seconds": r.elapsed}
 
 
-def _hbm_exact_task(params: DrivelineParams, omega_bar: float, harmonics: tuple[int, ...], n_time: int) -> list[dict]:
-    """The HBM of the exact law at one frequency for each N, from the exact orbit's truncated
-    Fourier series (the HBM solution nearest the exact one; ``route`` "exact series"); failing
-    that, from the previous N's solution ("previous N")."""
-    sys_ = Driveline(params, ExactBacklash)
-    ex = exact.steady_state(sys_, omega_bar)
-    _, X_e, _ = ex.samples(n_time)
-    st_e = ex.stats()
-    scale = {"b/2": 0.5 * params.b, "delta1 range": st_e["delta1_max"] - st_e["delta1_min"],
-             "largest |F|": max(abs(st_e["force_max"]), abs(st_e["force_min"]))}
-    rows, prev = [], None
-    for N in harmonics:
-        t0 = time.perf_counter()
-        hb = hbm.HarmonicBalance(sys_, N, n_time=n_time)
-        Z0 = hbm.coefficients_of_samples(X_e, N)
-        trunc = float(np.sqrt(np.mean((hb.time_samples(Z0.ravel())[1] - X_e[1]) ** 2)) / scale["b/2"])
-        sol = hbm.solve(sys_, omega_bar, guess=Z0, homotopy=False, stability=False, max_iter=100, hb=hb)
-        how = "exact series"
-        if not sol.success and prev is not None:
-            Z = np.zeros((sys_.ndof, 2 * N + 1))
-            m = min(prev.shape[1], 2 * N + 1)
-            Z[:, :m] = prev[:, :m]
-            sol = hbm.solve(sys_, omega_bar, guess=Z, homotopy=False, stability=False, max_iter=100, hb=hb)
-            how = "previous N"
-        row = {"omega_bar": omega_bar, "harmonics": N, "n_time": n_time, "success": bool(sol.success),
-               "route": how if sol.success else "", "rms_truncation_delta2_rel": trunc,
-               "seconds": time.perf_counter() - t0}
-        if sol.success:
-            _, X, _ = sol.samples(n_time)
-            st = sol.stats()
-            row.update(rms_delta1_rel=float(np.sqrt(np.mean((X[0] - X_e[0]) ** 2)) / scale["delta1 range"]),
-                       rms_delta2_rel=float(np.sqrt(np.mean((X[1] - X_e[1]) ** 2)) / scale["b/2"]),
-                       **{f"err_{k}": abs(st[k] - st_e[k]) / scale[rel] for k, rel in EXTREMES.items()})
-            prev = sol.coefficients
-        rows.append(row)
-    return rows
-
-
 @cached
 def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tuple[float, ...] = (0.825, 1.0),
                           eps2_values: tuple[float, ...] = (1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9, 1e-9),
                           sigmas: tuple[float, ...] = (1e6, 3e6, 1e7, 3e7, 1e8, 3e8, 1e9),
-                          ppm: int = 192, harmonics: tuple[int, ...] = (6, 8, 10, 12, 16, 20, 25, 32, 40, 50, 64, 80, 100),
-                          hbm_omega_bar: float = 1.0, n_time: int = 8192, workers: int | None = None) -> Study:
-    """The smoothed NS against the exact solution as the smoothing vanishes, and the HBM of the exact law in N.
+                          ppm: int = 192, workers: int | None = None) -> Study:
+    """The smoothed NS against the exact solution as the smoothing vanishes (the harmonic balance of the
+    unsmoothed law against N is the chapter "Harmonic balance without smoothing",
+    :func:`driveline.studies.hbm_without_smoothing`).
 
     NS at ``ppm`` steps per contact-mode period (fine enough that the step's
     error is below the smoothing's over most of the range); the errors of the
@@ -182,9 +145,7 @@ def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tup
     tasks = [(p, "III", e, w, ppm) for e in eps2_values for w in omega_bars]
     tasks += [(p, key, s, w, ppm) for key in ("I", "II") for s in sigmas for w in omega_bars]
     with parallel.local_executor(workers) as ex:
-        hb_future = ex.submit(_hbm_exact_task, p, hbm_omega_bar, harmonics, n_time) if ex is not None else None
         rows = parallel.run(_ns_task, tasks, ex)
-        hb_rows = hb_future.result() if hb_future is not None else _hbm_exact_task(p, hbm_omega_bar, harmonics, n_time)
     conv = pd.DataFrame(rows)
     h = 0.5 * p.b
     for k, rel in EXTREMES.items():
@@ -201,8 +162,6 @@ def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tup
                        **{f"order_{k}": observed_order(x, g[f"err_{k}"].to_numpy())
                           for k in ("delta2_max", "delta2_min", "force_max")}})
     orders = pd.DataFrame(orders)
-    hbc = pd.DataFrame(hb_rows)
-    contact_harmonic = float(Driveline(p).natural_frequencies(True)[-1] / (hbm_omega_bar * p.f_N))
     claims = load_claims()
     o = orders[["order_delta2_max", "order_delta2_min"]].to_numpy()
     rows_v = [verdict(
@@ -214,20 +173,8 @@ def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tup
         note=f"NS at {ppm} steps per contact-mode period against the exact solution; Model III over eps2 "
              f"{min(eps2_values):g}-{max(eps2_values):g} m, Models I, II over sigma_g {min(sigmas):g}-{max(sigmas):g} 1/m",
         claims=claims)]
-    ok = hbc[hbc["success"]]
-    rows_v.append(verdict(
-        "hbm_exact_converges",
-        "RMS error of delta2(t) against the exact orbit: " + ", ".join(
-            f"N={r.harmonics}: {r.rms_delta2_rel * 100:.2g} %" for r in ok.itertuples())
-        + "; failed: " + (", ".join(str(N) for N in hbc.loc[~hbc["success"], "harmonics"]) or "none"),
-        holds=bool(len(ok) >= 2 and ok["rms_delta2_rel"].iloc[-1] < 0.1 * ok["rms_delta2_rel"].iloc[0]),
-        note=f"omega_bar = {hbm_omega_bar:g}, {n_time} samples; the contact mode is harmonic "
-             f"{contact_harmonic:.0f} of the excitation there: below it the truncation cannot represent "
-             "the impacts", claims=claims))
-    return Study("convergence", {"ns": conv.drop(columns=["seconds"]), "orders": orders,
-                                 "hbm_exact": hbc.drop(columns=["seconds"])},
+    return Study("convergence", {"ns": conv.drop(columns=["seconds"]), "orders": orders},
                  claims_frame(rows_v), {"omega_bars": list(omega_bars), "ppm": ppm, "b_m": p.b,
-                                        "hbm_omega_bar": hbm_omega_bar, "contact_harmonic": contact_harmonic,
                                         "exact": {w: {k: exact_st[w][k] for k in EXTREMES} for w in omega_bars}})
 
 

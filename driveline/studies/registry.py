@@ -12,7 +12,7 @@ from typing import Callable
 
 import pandas as pd
 
-from . import effect, feasibility_study, hbm_sweeps, hbm_vs_ns, maps, mechanism, model, smoothing
+from . import effect, feasibility_study, hbm_sweeps, hbm_vs_ns, maps, mechanism, model, smoothing, unsmoothed
 from ._base import Study
 
 __all__ = ["Chapter", "REGISTRY", "chapter", "frame", "markdown_table"]
@@ -135,12 +135,18 @@ REGISTRY: tuple[Chapter, ...] = (
             drawings=("effect.exact_reference",)),
     Chapter("convergence", "beyond the paper: eps2 -> 0, sigma_g -> infinity, N -> infinity",
             "the smoothed models converging to the exact solution", "effect", "smoothing_convergence",
-            effect.smoothing_convergence, ("ns", "orders", "hbm_exact"), ("tests/test_effect.py",),
+            effect.smoothing_convergence, ("ns", "orders"), ("tests/test_effect.py",),
             drawings=("effect.smoothing_convergence",)),
     Chapter("effect", "beyond the paper: the paper's title question", "what each smoothing costs",
             "effect", "effect_of_smoothing", effect.smoothing_effect, ("accuracy", "profiles", "timing"),
             ("tests/test_effect.py",),
             drawings=("effect.smoothing_effect",)),
+    Chapter("unsmoothed", "beyond the paper: Sect. 5, an analytical formulation for HBM",
+            "harmonic balance without smoothing", "unsmoothed", "hbm_without_smoothing",
+            unsmoothed.hbm_without_smoothing,
+            ("sweep", "summary", "exact_events", "exact_folds", "folds", "origins", "points", "accuracy", "window",
+             "timing"), ("tests/test_hbm_exact.py", "tests/test_exact_branch.py", "tests/test_unsmoothed.py"),
+            drawings=("unsmoothed.hbm_without_smoothing",)),
     Chapter("rattle", "beyond the paper: your own driveline", "rattle maps from system files", "maps",
             "rattle_maps", maps.rattle_maps, ("paper_map", "second_map", "timing"),
             ("tests/test_rattle.py", "tests/test_assembly.py", "tests/test_systemfile.py"),

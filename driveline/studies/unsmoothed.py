@@ -1,0 +1,345 @@
+"""Beyond the paper: harmonic balance without smoothing, against the exact branch continued.
+
+The paper closes (Sect. 5) by calling for "analytical formulations for
+clearance-type nonlinearities for HBM". :func:`hbm_without_smoothing` is that
+study for the paper's driveline with the unsmoothed backlash of Eq. (4):
+
+* the exact branch over [0.5, 1.5] (:func:`driveline.exact.branch`: the
+  event-driven orbit continued by pseudo-arclength, every fold, change of
+  stability and grazing located);
+* the analytical harmonic balance (the exact projection of the piecewise-
+  linear law, :mod:`driveline._pwfourier`; no samples, no smoothing) swept by
+  the library's default continuation at ``sweep_harmonics``, with its folds;
+* the same harmonic balance solved at ``grid`` frequencies for every N of
+  ``harmonics`` from the truncated Fourier series of the exact orbit (the
+  harmonic-balance solution nearest the exact one; failing that, from the
+  solution with the next smaller N), and its error in the peaks of delta2 and
+  F_gu against the exact orbit, with the observed rate in N;
+* the folds of the paper's working HBM (Model III at eps2 = 1e-5 mm, sampled
+  AFT) at ``fold_harmonics``, each set against the exact branch and against
+  the analytical HBM of the unsmoothed law at the same N: physical (the exact
+  branch folds there), a truncation artefact (no exact fold; the unsmoothed
+  HBM folds there too) or the smoothing's (no exact fold; the unsmoothed HBM
+  does not fold there);
+* the cost of a sweep, analytical against the sampled AFT with the paper's
+  smoothing at the same N.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from .. import exact, hbm, parallel
+from ..cache import cached
+from ..claims import claims_frame, load_claims, verdict
+from ..paper import Driveline
+from ..params import DrivelineParams
+from ..smoothing import ExactBacklash
+from ._base import Study, paper_params, require, sweep_frame
+
+__all__ = ["hbm_without_smoothing", "fold_origins", "observed_rate", "findings", "RANGE"]
+
+#: the range of every sweep
+RANGE = (0.5, 1.5)
+
+#: the peaks compared, and what each error is relative to
+PEAKS = {"delta2_max": "b/2", "delta2_min": "b/2", "force_max": "largest |F|", "force_min": "largest |F|"}
+
+
+def observed_rate(N: np.ndarray, err: np.ndarray) -> float:
+    """The least-squares slope of log(err) against log(N) (NaN with fewer than two positive errors)."""
+    N, err = np.asarray(N, dtype=float), np.asarray(err, dtype=float)
+    ok = np.isfinite(err) & (err > 0)
+    if ok.sum() < 2:
+        return float("nan")
+    return float(np.polyfit(np.log(N[ok]), np.log(err[ok]), 1)[0])
+
+
+def _exact_task(params: DrivelineParams) -> dict[str, Any]:
+    sys_ = Driveline(params, ExactBacklash)
+    br = exact.branch(sys_, RANGE)
+    return {"branch": br, "seconds": br.elapsed}
+
+
+def _sweep_task(params: DrivelineParams, N: int, model: str) -> dict[str, Any]:
+    """One default sweep: the analytical HBM of the unsmoothed law, or the paper's Model III (sampled)."""
+    sys_ = Driveline(params, ExactBacklash) if model == "unsmoothed" else Driveline(params)
+    t0 = time.perf_counter()
+    sw = hbm.sweep(sys_, RANGE, harmonics=N, stability=False)
+    seconds = time.perf_counter() - t0
+    folds = hbm.locate_folds(sw) if sw.points else pd.DataFrame(columns=["omega_bar", "kind"])
+    return {"N": N, "model": model, "sweep": sw, "folds": folds, "seconds": seconds}
+
+
+def _pointwise_task(params: DrivelineParams, grid: tuple[float, ...], N: int, smaller: int | None,
+                    exact_y0: list) -> list[dict[str, Any]]:
+    """The analytical HBM with N harmonics at each frequency of the grid, from the exact orbit's series;
+    failing that, from the solution with ``smaller`` harmonics at the same frequency (itself from the
+    exact series), padded."""
+    sys_ = Driveline(params, ExactBacklash)
+    h = 0.5 * params.b
+    rows = []
+    for w, y0 in zip(grid, exact_y0):
+        ex_pt = require(exact.steady_state(sys_, w, y0=y0), f"the exact orbit at {w}")
+        _, X, _ = ex_pt.samples(8192)
+        st_e = ex_pt.stats()
+        f_scale = max(abs(st_e["force_max"]), abs(st_e["force_min"]))
+        t0 = time.perf_counter()
+        sol = hbm.solve(sys_, w, N, guess=hbm.coefficients_of_samples(X, N), homotopy=False, stability=False,
+                        max_iter=60)
+        route = "exact series"
+        if not sol.success and smaller is not None:
+            prev = hbm.solve(sys_, w, smaller, guess=hbm.coefficients_of_samples(X, smaller), homotopy=False,
+                             stability=False, max_iter=60)
+            if prev.success:
+                Z = np.zeros((sys_.ndof, 2 * N + 1))
+                m = min(prev.coefficients.shape[1], 2 * N + 1)
+                Z[:, :m] = prev.coefficients[:, :m]
+                sol = hbm.solve(sys_, w, N, guess=Z, homotopy=False, stability=False, max_iter=60)
+                route = "smaller N"
+        row = {"omega_bar": w, "harmonics": N, "success": bool(sol.success), "route": route if sol.success else "",
+               "iterations": sol.iterations, "grazing": sol.grazing, "seconds": time.perf_counter() - t0}
+        if sol.success:
+            st = sol.stats()
+            scale = {"b/2": h, "largest |F|": f_scale}
+            row.update({f"err_{k}": abs(st[k] - st_e[k]) / scale[rel] for k, rel in PEAKS.items()})
+        rows.append(row)
+    return rows
+
+
+def _task(kind: str, *args: Any) -> Any:
+    """One of the study's independent computations (module level, so that workers can run it)."""
+    return {"exact": _exact_task, "sweep": _sweep_task, "points": _pointwise_task, "window": _window_task}[kind](*args)
+
+
+def _window_task(params: DrivelineParams, N: int, window: tuple[float, float]) -> dict[str, Any]:
+    """The analytical HBM at a large N swept over a window, started from the exact orbit's series."""
+    sys_ = Driveline(params, ExactBacklash)
+    ex = require(exact.steady_state(sys_, window[0]), f"the exact orbit at {window[0]}")
+    _, X, _ = ex.samples(8192)
+    t0 = time.perf_counter()
+    sw = hbm.sweep(sys_, window, harmonics=N, stability=False, guess=hbm.coefficients_of_samples(X, N))
+    return {"N": N, "window": window, "sweep": sw, "folds": hbm.locate_folds(sw) if sw.points else pd.DataFrame(),
+            "seconds": time.perf_counter() - t0}
+
+
+def fold_origins(smoothed: pd.DataFrame, unsmoothed: pd.DataFrame, exact_folds: pd.DataFrame,
+                 tol: float) -> pd.DataFrame:
+    """Each fold of a smoothed HBM branch set against the exact branch's folds and the unsmoothed HBM's.
+
+    Parameters
+    ----------
+    smoothed, unsmoothed : DataFrame
+        Located folds (``omega_bar``, ``harmonics``) of the HBM with the
+        paper's smoothing and of the analytical HBM of the unsmoothed law.
+    exact_folds : DataFrame
+        The exact branch's folds (``omega_bar``).
+    tol : float
+        How near (in omega_bar) a fold of another branch must be to count as the same.
+
+    Returns
+    -------
+    DataFrame
+        One row per smoothed fold: ``harmonics``, ``omega_bar``, ``kind``, the
+        distance to the nearest exact fold and to the nearest unsmoothed-HBM
+        fold at the same N (inf where there is none), and ``origin``:
+        "physical" (an exact fold within tol), "truncation" (none, but the
+        unsmoothed HBM folds within tol) or "smoothing" (neither).
+    """
+    ex_w = exact_folds["omega_bar"].to_numpy(dtype=float)
+    rows = []
+    for r in smoothed.itertuples():
+        un = unsmoothed[unsmoothed["harmonics"] == r.harmonics]["omega_bar"].to_numpy(dtype=float)
+        d_ex = float(np.min(np.abs(ex_w - r.omega_bar))) if ex_w.size else np.inf
+        d_un = float(np.min(np.abs(un - r.omega_bar))) if un.size else np.inf
+        origin = "physical" if d_ex <= tol else ("truncation" if d_un <= tol else "smoothing")
+        rows.append({"harmonics": int(r.harmonics), "omega_bar": float(r.omega_bar), "kind": r.kind,
+                     "nearest_exact_fold": d_ex, "nearest_unsmoothed_fold": d_un, "origin": origin})
+    return pd.DataFrame(rows, columns=["harmonics", "omega_bar", "kind", "nearest_exact_fold",
+                                       "nearest_unsmoothed_fold", "origin"])
+
+
+@cached
+def hbm_without_smoothing(params: DrivelineParams | None = None,
+                          sweep_harmonics: tuple[int, ...] = (6, 8, 10, 12, 16, 24),
+                          harmonics: tuple[int, ...] = (6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 160, 192, 256),
+                          grid: tuple[float, ...] = (0.8, 0.825, 0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15),
+                          fold_harmonics: tuple[int, ...] = (8, 10, 12), window_harmonics: int = 96,
+                          window: tuple[float, float] = (1.07, 1.09), fold_tol: float = 0.005,
+                          workers: int | None = None) -> Study:
+    """The analytical harmonic balance of the unsmoothed driveline against the exact branch (module docstring).
+
+    Parameters
+    ----------
+    params : DrivelineParams, optional
+    sweep_harmonics : tuple of int
+        N of the default analytical sweeps over [0.5, 1.5].
+    harmonics : tuple of int
+        N of the pointwise solutions at ``grid``.
+    grid : tuple of float
+        The frequencies of the pointwise comparison.
+    fold_harmonics : tuple of int
+        N of the Model III sweeps whose folds are classified.
+    window_harmonics, window
+        A large N swept over a window of the impact band.
+    fold_tol : float
+        Distance in omega_bar within which two folds count as one.
+    workers : int, optional
+        Local processes (default every core).
+    """
+    p = paper_params(params)
+    sys_ex = Driveline(p, ExactBacklash)
+    exact_y0 = [require(exact.steady_state(sys_ex, w), f"the exact orbit at {w}").y0 for w in grid]
+    hs = sorted(harmonics)
+    tasks = [("exact", p), ("window", p, window_harmonics, window)]
+    tasks += [("sweep", p, N, "unsmoothed") for N in sweep_harmonics]
+    tasks += [("sweep", p, N, "Model III") for N in fold_harmonics]
+    tasks += [("points", p, tuple(grid), N, hs[i - 1] if i else None, exact_y0) for i, N in enumerate(hs)]
+    # the dearest first (the exact branch, the large-N window, the large-N sweeps), so the pool stays busy
+    cost = [90.0, 40.0] + [0.1 * N ** 1.6 for N in sweep_harmonics] + [0.3 * N for N in fold_harmonics]
+    cost += [0.01 * len(grid) * N for N in hs]
+    with parallel.local_executor(workers) as ex:
+        out = parallel.run(_task, tasks, ex, cost=cost)
+    ex_out, win = out[0], out[1]
+    sweeps = out[2:2 + len(sweep_harmonics) + len(fold_harmonics)]
+    points = [r for rows in out[2 + len(sweep_harmonics) + len(fold_harmonics):] for r in rows]
+    br = ex_out["branch"]
+    h = 0.5 * p.b
+    # the exact branch
+    exact_df = sweep_frame(br, "exact branch", method="exact")
+    # the analytical sweeps and their summary
+    frames, summary, un_folds, m3_folds = [exact_df], [], [], []
+    for r in sweeps:
+        sw = r["sweep"]
+        if r["model"] == "unsmoothed":
+            frames.append(sweep_frame(sw, f"analytical HBM N={r['N']}", method="HBM", harmonics=r["N"]))
+            un_folds.append(r["folds"].assign(harmonics=r["N"]))
+        else:
+            m3_folds.append(r["folds"].assign(harmonics=r["N"]))
+        summary.append({"model": r["model"], "harmonics": r["N"], "aft": sw.settings.get("aft", ""),
+                        "status": int(sw.status), "reached_end": sw.status in (0, 1),
+                        "points": len(sw.points), "all_converged": bool(all(q.success for q in sw.points)),
+                        "max_residual": max((q.residual for q in sw.points), default=np.nan),
+                        "folds": len(r["folds"]), "seconds": r["seconds"]})
+    summary_df = pd.DataFrame(summary)
+    un_df = pd.concat(un_folds, ignore_index=True) if un_folds else pd.DataFrame(columns=["omega_bar", "harmonics"])
+    m3_df = pd.concat(m3_folds, ignore_index=True) if m3_folds else pd.DataFrame(columns=["omega_bar", "harmonics"])
+    origins = fold_origins(m3_df, un_df, br.folds, fold_tol)
+    # the pointwise accuracy, and its rate in N
+    pts = pd.DataFrame(points)
+    acc = []
+    for N, g in pts.groupby("harmonics"):
+        ok = g[g["success"]]
+        row = {"harmonics": int(N), "frequencies": len(g), "converged": int(g["success"].sum()),
+               "from_exact_series": int((g["route"] == "exact series").sum())}
+        # the largest error over the grid, where every grid frequency converged (else n/a)
+        for k in PEAKS:
+            row[f"err_{k}"] = float(ok[f"err_{k}"].max()) if len(ok) == len(g) else np.nan
+        acc.append(row)
+    acc_df = pd.DataFrame(acc)
+    contact_harmonic = float(Driveline(p).natural_frequencies(True)[-1] / p.f_N)  # at omega_bar = 1
+    beyond = acc_df[(acc_df["harmonics"] > contact_harmonic) & np.isfinite(acc_df["err_force_max"])]
+    rate = observed_rate(beyond["harmonics"].to_numpy(), beyond["err_force_max"].to_numpy())
+    windows = pd.DataFrame([{"harmonics": win["N"], "omega_bar_low": win["window"][0],
+                             "omega_bar_high": win["window"][1], "status": int(win["sweep"].status),
+                             "points": len(win["sweep"].points), "folds": len(win["folds"]),
+                             "seconds": win["seconds"]}])
+    timing = summary_df[["model", "harmonics", "points", "seconds"]].assign(what="default sweep over [0.5, 1.5]")
+    timing = pd.concat([timing, pd.DataFrame([{"model": "exact", "harmonics": np.nan, "points": len(br.points),
+                                               "seconds": ex_out["seconds"], "what": "exact branch continued"}])],
+                       ignore_index=True)
+    # verdicts
+    claims = load_claims()
+    un_sum = summary_df[summary_df["model"] == "unsmoothed"]
+    complete = un_sum[un_sum["reached_end"] & un_sum["all_converged"]]
+    full = acc_df[np.isfinite(acc_df["err_force_max"])]
+    rows = [
+        verdict("unsmoothed_sweep_completes",
+                "the default sweep reaches the end with every point converged at N = "
+                + ", ".join(str(int(N)) for N in complete["harmonics"]) + " of "
+                + ", ".join(str(int(N)) for N in un_sum["harmonics"]),
+                holds=len(complete) == len(un_sum),
+                note="folds of the N-harmonic branch: " + ", ".join(
+                    f"N={int(r.harmonics)}: {int(r.folds)}" for r in un_sum.itertuples()),
+                claims=claims),
+        verdict("exact_branch_single_valued",
+                f"{len(br.folds)} folds and {len(br.stability_changes)} changes of stability on the exact branch "
+                f"over [{RANGE[0]:g}, {RANGE[1]:g}]; {len(br.grazing)} grazings (contacts born or vanishing)",
+                holds=bool(br.success and br.folds.empty),
+                note=f"pseudo-arclength continuation of the event-driven orbit, {len(br.points)} points",
+                claims=claims),
+        verdict("hbm_folds_are_truncation",
+                ", ".join(f"N={int(N)}: " + ", ".join(f"{k} {v}" for k, v in g["origin"].value_counts().items())
+                          for N, g in origins.groupby("harmonics")) or "no folds",
+                holds=bool(len(origins) and (origins["origin"] != "physical").all()),
+                note=f"folds of Model III at eps2 = 1e-5 mm (sampled AFT, default sweep) within {fold_tol:g} of "
+                     "an exact fold (physical) or of a fold of the unsmoothed analytical HBM at the same N "
+                     "(truncation)", claims=claims),
+        verdict("unsmoothed_peaks_converge",
+                "largest error of the peak force over the grid: " + ", ".join(
+                    f"N={int(r.harmonics)}: {r.err_force_max * 100:.2g} %" for r in full.itertuples())
+                + f"; beyond the contact mode (harmonic {contact_harmonic:.0f}) it falls as N^{rate:.2f} "
+                f"(N = {', '.join(str(int(N)) for N in beyond['harmonics'])})",
+                holds=bool(len(beyond) >= claims["unsmoothed_peaks_converge"].threshold and rate < 0),
+                note="the analytical HBM at each grid frequency from the exact orbit's truncated series; errors "
+                     "relative to the largest exact |F_gu| at that frequency; N whose solution was not found at "
+                     "every grid frequency: " + (", ".join(str(int(N)) for N in acc_df.loc[
+                         ~np.isfinite(acc_df["err_force_max"]), "harmonics"]) or "none"), claims=claims),
+    ]
+    return Study("unsmoothed", {"sweep": pd.concat(frames, ignore_index=True), "summary": summary_df.drop(
+                     columns=["seconds"]), "exact_events": br.grazing, "exact_folds": br.folds,
+                     "folds": pd.concat([un_df.assign(model="unsmoothed"), m3_df.assign(model="Model III")],
+                                        ignore_index=True)[["model", "harmonics", "omega_bar", "kind"]],
+                     "origins": origins, "points": pts.drop(columns=["seconds"]), "accuracy": acc_df,
+                     "window": windows.drop(columns=["seconds"]), "timing": timing},
+                 claims_frame(rows), {"b_m": p.b, "h_m": h, "contact_harmonic": contact_harmonic, "rate": rate,
+                                      "grid": list(grid), "fold_tol": fold_tol})
+
+
+def findings(study: Study) -> str:
+    """The chapter's findings as Markdown, every number formatted from the study's tables."""
+    s = study.frames["summary"]
+    un, m3 = s[s["model"] == "unsmoothed"], s[s["model"] == "Model III"]
+    acc, org, ev = study.frames["accuracy"], study.frames["origins"], study.frames["exact_events"]
+    nex = len(study.frames["exact_folds"])
+    done = un[un["reached_end"] & un["all_converged"]]
+    lines = [
+        f"- **The driveline has one orbit at every frequency.** The exact branch, continued through "
+        f"[{RANGE[0]:g}, {RANGE[1]:g}], has {nex} fold{'s' if nex != 1 else ''}; its contacts are born or vanish at "
+        f"{len(ev)} grazings, between {ev['omega_bar'].min():.3f} and {ev['omega_bar'].max():.3f}."
+        if len(ev) else "- The exact branch has no grazing in the range.",
+        "- **The harmonic balance needs no smoothing to run.** Its default sweep of the unsmoothed law completes, "
+        "every point converged, at N = " + ", ".join(str(int(N)) for N in done["harmonics"]) + " (of "
+        + ", ".join(str(int(N)) for N in un["harmonics"]) + "). The branch folds "
+        + ", ".join(f"{int(r.folds)} times at N = {int(r.harmonics)}" for r in un.itertuples()) + ".",
+    ]
+    if len(org):
+        counts = org["origin"].value_counts()
+        lines.append(
+            f"- **Its folds are the truncation's.** Of the {len(org)} folds of the paper's working HBM (Model III, "
+            "N = " + ", ".join(str(int(N)) for N in m3["harmonics"]) + "), "
+            + ", ".join(f"{n} {k}" for k, n in counts.items())
+            + ("; the exact branch has no fold at all" if not np.isfinite(org["nearest_exact_fold"].min())
+               else f"; the nearest exact fold is at least {org['nearest_exact_fold'].min():.3f} away")
+            + "; the nearest fold of the unsmoothed HBM at the same N is at most "
+            + f"{org['nearest_unsmoothed_fold'].max():.1e} away.")
+    ok = acc[np.isfinite(acc["err_force_max"])]
+    if len(ok):
+        last = ok.iloc[-1]
+        bad = acc[~np.isfinite(acc["err_force_max"])]
+        ten = ok[ok["err_force_max"] <= 0.1]
+        need = (f"the smallest N that keeps it within 10 % is {int(ten['harmonics'].iloc[0])}" if len(ten)
+                else f"no N up to {int(acc['harmonics'].max())} keeps it within 10 % (censored)")
+        lines.append(
+            f"- **Accuracy needs N beyond the contact mode.** At N = {int(last.harmonics)} the peak mesh force is within "
+            f"{last.err_force_max * 100:.1f} % of the exact one at every grid frequency (at N = "
+            f"{int(ok.iloc[0].harmonics)}: {ok.iloc[0].err_force_max * 100:.0f} %); {need}. Beyond the contact mode "
+            f"(harmonic {study.settings['contact_harmonic']:.0f} at omega_bar = 1) the error falls as "
+            f"N^{study.settings['rate']:.2f}."
+            + (" The HBM solution nearest the exact orbit was not found at every grid frequency for N = "
+               + ", ".join(str(int(N)) for N in bad["harmonics"]) + "." if len(bad) else ""))
+    return "\n".join(lines)

@@ -1,0 +1,45 @@
+"""The logic of the chapter on harmonic balance without smoothing (the heavy computation is the book's)."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from driveline.studies import Study
+from driveline.studies import unsmoothed as u
+
+
+def test_observed_rate_recovers_a_power_law():
+    N = np.array([96, 128, 160])
+    assert u.observed_rate(N, 3.0 * N ** -1.7) == pytest.approx(-1.7, abs=1e-12)
+    assert np.isnan(u.observed_rate(N, np.array([np.nan, 0.0, 1.0])))
+
+
+def test_fold_origins_separates_physical_truncation_and_smoothing():
+    smoothed = pd.DataFrame({"harmonics": [8, 8, 8], "omega_bar": [1.0, 1.05, 1.2], "kind": ["upper"] * 3})
+    unsmoothed = pd.DataFrame({"harmonics": [8, 10], "omega_bar": [1.0502, 1.2]})
+    exact = pd.DataFrame({"omega_bar": [1.001]})
+    o = u.fold_origins(smoothed, unsmoothed, exact, tol=0.005)
+    assert list(o["origin"]) == ["physical", "truncation", "smoothing"]   # 1.2 folds only at N = 10
+    assert o["nearest_exact_fold"].iloc[0] == pytest.approx(0.001)
+    assert o["nearest_unsmoothed_fold"].iloc[2] == pytest.approx(0.1498)
+    none = u.fold_origins(smoothed, unsmoothed.iloc[:0], exact.iloc[:0], tol=0.005)
+    assert set(none["origin"]) == {"smoothing"} and np.isinf(none["nearest_exact_fold"]).all()
+
+
+def test_the_findings_state_only_the_tables_numbers():
+    summary = pd.DataFrame({"model": ["unsmoothed", "unsmoothed", "Model III"], "harmonics": [6, 8, 8],
+                            "reached_end": [True, True, True], "all_converged": [True, True, True],
+                            "folds": [0, 8, 8]})
+    acc = pd.DataFrame({"harmonics": [6, 96, 128], "err_force_max": [0.59, np.nan, 0.104]})
+    origins = pd.DataFrame({"harmonics": [8, 8], "omega_bar": [1.07, 1.08], "kind": ["upper", "lower"],
+                            "nearest_exact_fold": [np.inf, np.inf], "nearest_unsmoothed_fold": [4e-5, 1e-5],
+                            "origin": ["truncation", "truncation"]})
+    ev = pd.DataFrame({"omega_bar": [0.7759, 1.173]})
+    st = Study("unsmoothed", {"summary": summary, "accuracy": acc, "origins": origins, "exact_events": ev,
+                              "exact_folds": pd.DataFrame(columns=["omega_bar"])}, pd.DataFrame(),
+               {"contact_harmonic": 88.0, "rate": -1.69})
+    text = u.findings(st)
+    for piece in ("0 folds", "2 grazings", "0.776", "1.173", "N = 6, 8", "0 times at N = 6", "8 times at N = 8",
+                  "2 truncation", "no fold at all", "4.0e-05", "10.4 %", "59 %", "harmonic 88", "N^-1.69",
+                  "N = 96", "no N up to 128 keeps it within 10 % (censored)"):
+        assert piece in text, piece
