@@ -1,16 +1,28 @@
 """The paper's checkable statements (``data/paper/claims.toml``) and our verdicts.
 
-A verdict puts the paper's statement beside our number with a status:
+A verdict puts the paper's statement beside our number with a status that
+says how robust it is:
 
 ``reproduced``
-    our result shows the statement (within the stated tolerance);
+    our result shows the statement (within the stated tolerance) at every
+    plausible setting of what the paper leaves open (or the paper leaves
+    nothing open);
+``partly reproduced``
+    it shows it at some of the plausible settings, named in ``ours``
+    (``k of n``), not at the others;
 ``differs``
-    our result contradicts it (the notebook explains why);
+    our result contradicts it at every setting (the notebook explains why);
+``censored``
+    our value sits at the edge of the range searched, so the comparison is a
+    bound, not a verdict;
 ``not reproducible``
     the paper does not give enough to check it;
-``confirmed`` / ``refuted``
-    the same for a check of our own, beyond the paper (``scope = "beyond"``,
-    against the exact solution of the unsmoothed backlash).
+``confirmed`` / ``qualified``
+    the book's own statements beyond the paper (``scope = "beyond"``, against
+    the exact solution of the unsmoothed backlash), *extensions*: confirmed
+    when our result shows them, qualified when it shows them only in part or
+    with a caveat (the note says which). They are never counted against the
+    paper.
 """
 
 from __future__ import annotations
@@ -25,9 +37,21 @@ import pandas as pd
 
 from .paths import paper_data_path
 
-__all__ = ["Claim", "STATUSES", "load_claims", "load_paper_tables", "threshold", "verdict", "claims_frame"]
+__all__ = ["Claim", "STATUSES", "PAPER_STATUSES", "EXTENSION_STATUSES", "STATUS_COLOURS", "load_claims",
+           "load_paper_tables",
+           "threshold", "verdict", "claims_frame"]
 
-STATUSES = ("reproduced", "differs", "not reproducible", "confirmed", "refuted")
+#: every status, in the order of the report
+STATUSES = ("reproduced", "partly reproduced", "differs", "censored", "not reproducible", "confirmed", "qualified")
+
+#: the statuses of the paper's statements, and those of the book's own (the extensions)
+PAPER_STATUSES = STATUSES[:5]
+EXTENSION_STATUSES = STATUSES[5:]
+
+#: the background of each status, wherever the book shows one
+STATUS_COLOURS = {"reproduced": "#d4edda", "partly reproduced": "#fbe7b5", "differs": "#f8d7da",
+                  "censored": "#dde6f3", "not reproducible": "#fff3cd", "confirmed": "#d4edda",
+                  "qualified": "#fbe7b5"}
 
 COLUMNS = ["claim", "where", "statement", "paper", "ours", "tolerance", "status", "note"]
 
@@ -131,6 +155,8 @@ def verdict(
     note: str = "",
     status: str | None = None,
     claims: dict[str, Claim] | None = None,
+    settings: dict[str, bool] | None = None,
+    censored: bool = False,
 ) -> dict[str, str]:
     """Judge one claim and return a row of the "paper vs this book" table.
 
@@ -152,6 +178,15 @@ def verdict(
         Force ``"not reproducible"`` when the paper gives too little to check.
     claims : dict, optional
         Pre-loaded claims (default: read ``claims.toml``).
+    settings : dict of str to bool, optional
+        Whether the statement holds at each plausible setting of what the
+        paper leaves open (setting label -> holds). The status is then
+        ``reproduced`` when it holds at every one, ``partly reproduced`` at
+        some (named, ``k of n``), ``differs`` at none; ``holds`` and the
+        tolerance are not used.
+    censored : bool
+        Our value sits at the edge of the range searched: the status is
+        ``censored`` (a bound, not a verdict).
 
     Returns
     -------
@@ -162,9 +197,19 @@ def verdict(
     if claim_id not in claims:
         raise ValueError(f"unknown claim {claim_id!r}; known claims: {sorted(claims)}")
     c = claims[claim_id]
+    extra = ""
     if status is not None:
         if status not in STATUSES:
             raise ValueError(f"status must be one of {STATUSES}, got {status!r}")
+    elif censored:
+        status = "censored"
+    elif settings is not None:
+        if not settings:
+            raise ValueError(f"settings must name at least one setting for claim {claim_id!r}, got none")
+        good = [k for k, v in settings.items() if v]
+        status = "reproduced" if len(good) == len(settings) else ("partly reproduced" if good else "differs")
+        extra = f"{len(good)} of {len(settings)} settings" + (f" ({', '.join(good)})" if 0 < len(good) < len(
+            settings) else "")
     elif c.kind == "quantitative":
         lo, hi = (float(ours[0]), float(ours[1])) if isinstance(ours, tuple) else (float(ours),) * 2
         ref = float(c.paper_value)
@@ -180,11 +225,14 @@ def verdict(
         if holds is None:
             raise ValueError(f"claim {claim_id!r} is qualitative: pass holds=True or False")
         status = "reproduced" if holds else "differs"
-    if c.scope == "beyond" and status in ("reproduced", "differs"):
-        status = "confirmed" if status == "reproduced" else "refuted"
+    if c.scope == "beyond" and status in ("reproduced", "partly reproduced", "differs", "censored"):
+        # the book's own statements are extensions: shown, or shown with a caveat; never a refutation
+        status = "confirmed" if status == "reproduced" else "qualified"
     paper = _fmt(c.paper_value) + (f" {c.unit}" if c.unit and c.kind == "quantitative" else "")
     ours_txt = (f"{_fmt(float(ours[0]))} to {_fmt(float(ours[1]))}" if isinstance(ours, tuple) else _fmt(ours)) \
-        + (f" {c.unit}" if c.unit and c.kind == "quantitative" else "")
+        + (f" {c.unit}" if c.unit and c.kind == "quantitative" and not isinstance(ours, str) else "")
+    if extra:
+        ours_txt = f"{extra}: {ours_txt}"
     return {
         "claim": c.id,
         "where": c.where,

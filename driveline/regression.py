@@ -17,7 +17,10 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-__all__ = ["compare_frames", "compare_curves", "compare_dirs", "curve_distance"]
+__all__ = ["compare_frames", "compare_curves", "compare_cost", "compare_dirs", "curve_distance", "COST_FACTOR"]
+
+#: how far a measured time may be from the committed one (either way) in a ``*_cost.csv`` table
+COST_FACTOR = 10.0
 
 #: the curves of a sweep table: the statistics of the outputs (counters, flags and the
 #: identifying columns such as ``model`` or ``eps2_m`` are not curves)
@@ -107,6 +110,24 @@ def compare_frames(
     return problems
 
 
+def compare_cost(new: pd.DataFrame, ref: pd.DataFrame, factor: float = COST_FACTOR) -> list[str]:
+    """A cost table (``*_cost.csv``): its ``seconds*`` columns within ``factor`` of the reference either way
+    (a machine and its load change them), the ``machine`` column not compared, the rest exactly."""
+    timed = [c for c in ref.columns if c.startswith("seconds")]
+    rest = [c for c in ref.columns if c not in timed and c != "machine"]
+    if set(new.columns) != set(ref.columns):
+        return [f"columns differ: {list(new.columns)} vs reference {list(ref.columns)}"]
+    problems = compare_frames(new[rest], ref[rest])
+    for c in timed:
+        a, b = new[c].to_numpy(float), ref[c].to_numpy(float)
+        ok = (a > 0) & (b > 0) & (a <= b * factor) & (a >= b / factor)
+        if not ok.all():
+            i = int(np.argmin(ok))
+            problems.append(f"column {c!r}: {int((~ok).sum())} of {len(ok)} times beyond a factor {factor:g} of the "
+                            f"reference; first at row {i}: {a[i]!r} vs {b[i]!r}")
+    return problems
+
+
 def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict[str, list[str]]:
     """Compare every CSV of ``ref_dir`` with its namesake in ``new_dir``.
 
@@ -127,7 +148,9 @@ def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict
         out[name] = ["regenerated but not in the committed reference"]
     for name in sorted(new_files & ref_files):
         a, b = pd.read_csv(new_dir / name), pd.read_csv(ref_dir / name)
-        if {"omega_bar", "case"} <= set(b.columns):
+        if name.endswith("_cost.csv"):
+            diff = compare_cost(a, b)
+        elif {"omega_bar", "case"} <= set(b.columns):
             diff = compare_curves(a, b, tol.get("curve_tol", 1e-2))
         else:
             diff = compare_frames(a, b, **{k: v for k, v in tol.items() if k != "curve_tol"})

@@ -11,17 +11,18 @@ from pathlib import Path
 
 import pandas as pd
 
+from .claims import STATUS_COLOURS as CLAIM_COLOURS
 from .claims import load_claims
 from .paths import DATA_DIR
 from .studies.registry import REGISTRY, chapter
 from .tables import table as _table
 
-__all__ = ["chapter_of", "reproduction_table", "figure_table", "procedure_summary", "scoreboard",
+__all__ = ["chapter_of", "reproduction_table", "robustness", "ROBUSTNESS", "figure_table", "procedure_summary",
+           "scoreboard",
            "grouped", "STATUS_COLOURS", "readme_figure", "write_readme_table", "README_FIGURE"]
 
 #: the background of each verdict, everywhere the report shows one
-STATUS_COLOURS = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
-                  "not checked": "#e2e3e5", "confirmed": "#d4edda", "refuted": "#f8d7da"}
+STATUS_COLOURS = {**CLAIM_COLOURS, "not checked": "#e2e3e5"}
 
 #: the colour of a scoreboard tile: every verdict positive, some, none, nothing checkable
 TILE_COLOURS = {"all": "#c3e6cb", "partly": "#ffe8a1", "none": "#f5c6cb", "unchecked": "#e2e3e5"}
@@ -47,7 +48,7 @@ def reproduction_table(results: str | Path | None = None) -> pd.DataFrame:
     Columns: ``scope`` ("paper", or "beyond the paper" for our own checks
     against the exact solution), ``statement``, ``where``, ``paper``,
     ``ours``, ``tolerance``, ``status`` (reproduced / differs / not
-    reproducible / not checked; confirmed / refuted for the checks beyond
+    reproducible / not checked; confirmed / qualified for the checks beyond
     the paper), ``chapter`` (file stem in ``book/``). The paper's claims come
     first.
     """
@@ -76,12 +77,38 @@ def reproduction_table(results: str | Path | None = None) -> pd.DataFrame:
     return df.sort_values("scope", kind="stable", key=lambda s: s != "paper").reset_index(drop=True)
 
 
+#: how robust each status is, for the report's count
+ROBUSTNESS = {"reproduced": "robust: at every plausible setting", "partly reproduced": "at some settings (named)",
+              "censored": "censored by the search range", "differs": "differs at every setting",
+              "not reproducible": "not reproducible here", "not checked": "not checked",
+              "confirmed": "extension, confirmed", "qualified": "extension, qualified"}
+
+
+def robustness(table: pd.DataFrame) -> pd.DataFrame:
+    """The count of statements by status and scope, each status with what it says of robustness (the
+    paper's statements first; the book's own, the extensions, apart and never counted against it)."""
+    order = list(ROBUSTNESS)
+    rows = []
+    for scope in ("paper", "beyond the paper"):
+        st = table.loc[table["scope"] == scope, "status"]
+        for status in order:
+            n = int((st == status).sum())
+            if n:
+                rows.append({"scope": scope, "status": status, "meaning": ROBUSTNESS[status], "statements": n})
+    return pd.DataFrame(rows, columns=["scope", "status", "meaning", "statements"])
+
+
 def _verdict_of(statuses: list[str]) -> str:
+    """A tile's verdict: "all" robustly reproduced (confirmed), "partly" (some differ, or hold only at some
+    settings, or are censored or qualified), "none" (every one differs), "unchecked" (none checkable)."""
     good = sum(s in ("reproduced", "confirmed") for s in statuses)
-    bad = sum(s in ("differs", "refuted") for s in statuses)
-    if good + bad == 0:
+    mixed = sum(s in ("partly reproduced", "censored", "qualified") for s in statuses)
+    bad = sum(s == "differs" for s in statuses)
+    if good + mixed + bad == 0:
         return "unchecked"
-    return "all" if bad == 0 else ("none" if good == 0 else "partly")
+    if bad == 0 and mixed == 0:
+        return "all"
+    return "none" if good + mixed == 0 else "partly"
 
 
 def scoreboard(table: pd.DataFrame) -> _HTML:

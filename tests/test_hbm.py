@@ -284,3 +284,18 @@ def test_coefficients_of_samples_round_trip_against_explicit_sums():
     hb = hbm.HarmonicBalance(lin, 4, n_time=64)
     Z4 = rng.normal(size=(2, 9))
     np.testing.assert_allclose(hbm.coefficients_of_samples(hb.time_samples(Z4.ravel()), 4), Z4, atol=1e-13)
+
+
+def test_stability_changes_are_located_at_the_crossing_and_classified():
+    """A hardening Duffing oscillator: the middle sheet between the two folds is unstable by one multiplier
+    that crosses +1 at each fold; the changes, bisected on the branch, sit on the located folds."""
+    duff = dl.DuffingOscillator(gamma=1.0, F=0.3)
+    sw = hbm.sweep(duff, (0.5, 2.5), harmonics=3, step=0.02, stability="every")
+    assert sw.success
+    counts = hbm.unstable_counts(sw)
+    assert set(counts) == {0, 1}
+    ch = hbm.stability_changes(sw)
+    folds = hbm.locate_folds(sw)
+    assert len(ch) == len(folds) == 2 and (ch["kind"] == "fold").all()
+    np.testing.assert_allclose(sorted(ch["omega_bar"]), sorted(folds["omega_bar"]), atol=1e-6)
+    assert list(ch["unstable_after"]) == [1, 0] and (np.abs(ch["multiplier_abs"] - 1) < 1e-3).all()

@@ -7,6 +7,7 @@ no claim is left unchecked, and every divergence carries its explanation.
 """
 
 import pandas as pd
+import pytest
 
 from driveline import REPO_ROOT
 from driveline.claims import STATUSES, load_claims
@@ -26,10 +27,16 @@ def test_every_claim_has_a_verdict():
 
 
 def test_verdicts_are_valid_and_divergences_explained():
+    """Every verdict has a known status, and every one that is not a plain reproduction carries the
+    study's own explanation: more than the claim's fixed tolerance and threshold notes."""
     verdicts = committed_verdicts()
     assert verdicts["status"].isin(STATUSES).all()
-    differs = verdicts[verdicts["status"] != "reproduced"]
-    assert differs["note"].fillna("").str.len().gt(20).all(), differs[["claim", "note"]]
+    claims = load_claims()
+    for r in verdicts[~verdicts["status"].isin(["reproduced", "confirmed"])].itertuples():
+        c = claims[r.claim]
+        fixed = "; ".join(x for x in (c.tolerance_note, c.threshold_note) if x)
+        note = str(r.note)
+        assert note.strip() and note.strip() != fixed.strip(), (r.claim, r.status, note)
 
 
 def test_quantitative_tolerances_are_applied_as_stated():
@@ -111,3 +118,20 @@ def test_registry_chapters_are_in_the_book_and_results():
     files = {f for c in REGISTRY for f in c.result_files}
     committed = {p.name for p in RESULTS.glob("*.csv")}
     assert committed <= files, sorted(committed - files)
+
+
+def test_a_verdict_says_how_robust_it_is():
+    """Over settings: reproduced at all, partly at some (named), differs at none; censored at the edge of
+    the search; the book's own statements are extensions, confirmed or qualified, never refuted."""
+    from driveline.claims import verdict
+
+    all_ = verdict("table3_any_sigma", "x", settings={"a": True, "b": True})
+    some = verdict("table3_any_sigma", "x", settings={"a": True, "b": False, "c": True})
+    none = verdict("table3_any_sigma", "x", settings={"a": False})
+    assert (all_["status"], some["status"], none["status"]) == ("reproduced", "partly reproduced", "differs")
+    assert some["ours"].startswith("2 of 3 settings (a, c): ")
+    assert verdict("table4_N6", (1e-7, 1e-7), censored=True)["status"] == "censored"
+    assert verdict("exact_double_low", 0.86)["status"] == "qualified"     # beyond the paper, not within 0.01
+    assert verdict("exact_double_low", 0.8403)["status"] == "confirmed"
+    with pytest.raises(ValueError, match="settings must name at least one setting"):
+        verdict("table3_any_sigma", "x", settings={})

@@ -14,17 +14,21 @@
 from .discretisation import AFT, HarmonicBalance, coefficients_of_samples, default_n_time, piecewise_linear
 from .solution import RESULT_STATUS, HBMResult, solve, stability
 from .sweeps import (
-                     AUTO_N_TIME,
-                     SWEEP_STATUS,
-                     HBMSweep,
-                     SweepSettings,
-                     locate_folds,
-                     path_point,
-                     stability_along,
-                     sweep,
-                     tangents,
+    AUTO_N_TIME,
+    SWEEP_STATUS,
+    GrazingStep,
+    HBMSweep,
+    SweepSettings,
+    locate_folds,
+    path_point,
+    stability_along,
+    stability_changes,
+    sweep,
+    tangents,
+    unstable_counts,
 )
 
-__all__ = ["AFT", "piecewise_linear", "HarmonicBalance", "HBMResult", "HBMSweep", "SweepSettings", "solve", "sweep", "stability",
-           "stability_along", "tangents", "locate_folds", "path_point", "default_n_time", "coefficients_of_samples",
-           "RESULT_STATUS", "SWEEP_STATUS", "AUTO_N_TIME"]
+__all__ = ["AFT", "piecewise_linear", "HarmonicBalance", "HBMResult", "HBMSweep", "SweepSettings", "GrazingStep",
+           "solve", "sweep", "stability", "stability_along", "tangents", "locate_folds", "path_point", "unstable_counts",
+           "stability_changes", "default_n_time", "coefficients_of_samples", "RESULT_STATUS", "SWEEP_STATUS",
+           "AUTO_N_TIME"]

@@ -27,7 +27,8 @@ from ..system import MechanicalSystem
 from .discretisation import AFT, HarmonicBalance, check_harmonics, default_n_time
 from .solution import HBMResult, _result, accepted, check_omega_bar, newton_at, solve, stability
 
-__all__ = ["HBMSweep", "SweepSettings", "sweep", "SWEEP_STATUS", "AUTO_N_TIME", "tangents", "locate_folds", "path_point"]
+__all__ = ["HBMSweep", "SweepSettings", "sweep", "SWEEP_STATUS", "AUTO_N_TIME", "tangents", "locate_folds", "path_point",
+           "unstable_counts", "stability_changes", "GrazingStep", "stability_along"]
 
 #: HBMSweep.status: what each value means (:class:`driveline.response.SweepStatus`)
 SWEEP_STATUS = {
@@ -566,3 +567,70 @@ def locate_folds(sw: HBMSweep, tol: float = 1e-12, max_bisections: int = 60) -> 
                      "kind": "upper" if T[i, -1] > 0 else "lower",
                      **{k: v for k, v in st.items() if k != "regime"}, "regime": st.get("regime", "")})
     return pd.DataFrame(rows)
+
+
+def unstable_counts(sw: HBMSweep) -> NDArray[np.int64]:
+    """The number of unstable Floquet multipliers (Hill) at every point of a sweep, evaluating Hill's
+    stability where a point has none yet (so a change inside an unstable stretch shows too)."""
+    out = np.empty(len(sw.points), dtype=np.int64)
+    for i, q in enumerate(sw.points):
+        if q.multipliers is None:
+            stability(q)
+        out[i] = q.unstable_multipliers
+    return out
+
+
+def stability_changes(sw: HBMSweep, tol: float = 1e-8, max_bisections: int = 40) -> pd.DataFrame:
+    """Every change of the number of unstable multipliers along a branch, located and classified at the
+    crossing.
+
+    Between consecutive points (of one segment) whose counts differ, the
+    crossing is bisected along the branch (:func:`driveline.continuation.locate_change`
+    on the count of unstable Hill multipliers); at the located point the
+    multiplier nearest the unit circle is the one that crossed: near +1 a fold
+    (saddle-node), near -1 a period doubling, else a Neimark-Sacker
+    bifurcation (a complex pair). Changes inside unstable stretches (1 -> 2)
+    are found as well as changes of stability.
+
+    Returns
+    -------
+    DataFrame
+        ``omega_bar``, ``index`` (the point before), ``unstable_before``,
+        ``unstable_after``, ``multiplier_abs``, ``multiplier_arg_rad``,
+        ``kind``, ``bracket`` (the final width in omega_bar).
+    """
+    from ..continuation import locate_change
+
+    cols = ["omega_bar", "index", "unstable_before", "unstable_after", "multiplier_abs", "multiplier_arg_rad",
+            "kind", "bracket"]
+    if len(sw.points) < 2:
+        return pd.DataFrame(columns=cols)
+    counts = unstable_counts(sw)
+    hb = sw.points[0].hb
+    fun = hb.scaled()
+    segs = sw.segments or [0] * len(sw.points)
+    T = tangents(sw)
+
+    def result_at(v: NDArray) -> HBMResult:
+        q = HBMResult(hb=hb, coefficients=(v[:-1] * hb.scale).reshape(hb.ndof, hb.nc), omega_bar=float(v[-1]),
+                      success=True, status=response.Status.CONVERGED, message="on the branch")
+        return stability(q)
+
+    def count(v: NDArray, _=None) -> int:
+        return int(result_at(v).unstable_multipliers)
+
+    rows = []
+    for i in range(len(sw.points) - 1):
+        if segs[i] != segs[i + 1] or counts[i] == counts[i + 1]:
+            continue
+        a, b = path_point(sw.points[i]), path_point(sw.points[i + 1])
+        before, after, _, bracket, _ = locate_change(fun, a, T[i], b, count, tol, max_bisections)
+        mu = result_at(after).multipliers
+        m = complex(mu[np.argmin(np.abs(np.abs(mu) - 1.0))])
+        ang = abs(float(np.angle(m)))
+        kind = "fold" if ang < 0.1 else ("period doubling" if ang > math.pi - 0.1 else "Neimark-Sacker")
+        rows.append({"omega_bar": float(0.5 * (before[-1] + after[-1])), "index": i,
+                     "unstable_before": int(counts[i]), "unstable_after": int(counts[i + 1]),
+                     "multiplier_abs": float(abs(m)), "multiplier_arg_rad": float(np.angle(m)), "kind": kind,
+                     "bracket": bracket})
+    return pd.DataFrame(rows, columns=cols)

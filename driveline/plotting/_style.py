@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
+from ..claims import STATUS_COLOURS
 from ..tables import table
 
 __all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "use_book_style", "fit_page", "for_the_page",
@@ -115,8 +116,7 @@ def for_the_page(fn):
 
 def show_claims(claims: pd.DataFrame):
     """The "paper vs this book" table, with the status coloured."""
-    colours = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
-               "confirmed": "#d4edda", "refuted": "#f8d7da"}
+    colours = STATUS_COLOURS
     cols = ["where", "statement", "paper", "ours", "tolerance", "status", "note"]
     t = claims[cols].astype(str).replace({"nan": "", "None": ""})
     return table(t, colours={"status": colours}, max_columns=len(cols))

@@ -30,8 +30,10 @@ from ..paper import Driveline
 from ..params import DrivelineParams
 from ..smoothing import ExactBacklash, ModelI, ModelII, ModelIII
 from ._base import Study, branch_gap, branch_values, crossings, impact_bands, paper_params, require, sweep_frame
+from .unsmoothed import default_sweep
 
-__all__ = ["exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order"]
+__all__ = ["exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order", "display_table",
+           "findings", "machine_cost", "METHODS"]
 
 #: the frequencies of every comparison: the NS grid of the paper's Fig. 8
 GRID = np.round(np.linspace(0.5, 1.5, 101), 12)
@@ -178,6 +180,17 @@ def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tup
                                         "exact": {w: {k: exact_st[w][k] for k in EXTREMES} for w in omega_bars}})
 
 
+def machine_cost(timing: pd.DataFrame) -> pd.DataFrame:
+    """A timing table with the machine it was measured on (host, processor, cores): committed, so that
+    accuracy against cost can be read from the repository; the regression check compares its seconds
+    loosely (a factor, :func:`driveline.regression.compare_cost`), the rest exactly."""
+    import os
+    import platform
+
+    return timing.assign(machine=f"{platform.machine()} {platform.processor() or 'cpu'}, "
+                                 f"{os.cpu_count()} cores, Python {platform.python_version()}")
+
+
 #: the smoothing settings of the effect study: (model key, parameter name, value)
 SETTINGS: tuple[tuple[str, str, float], ...] = (
     *(("III", "eps2", e) for e in (1e-9, 1e-8, 1e-7, 1e-6)),
@@ -188,15 +201,20 @@ SETTINGS: tuple[tuple[str, str, float], ...] = (
 
 
 def _setting_system(params: DrivelineParams, key: str, name: str, value: float) -> Driveline:
+    if key == "exact":
+        return Driveline(params, ExactBacklash)
     if key == "III":
         return Driveline(params.replace(eps2=value, n=4 if name.startswith("n=4") else params.n))
     return Driveline(params.replace(sigma_g=value), ModelI if key == "I" else ModelII)
 
 
 def _effect_task(params: DrivelineParams, key: str, name: str, value: float, method: str,
-                 harmonics: int | None, exact_frame: pd.DataFrame) -> tuple[dict[str, Any], pd.DataFrame]:
+                 harmonics: int | None, exact_frame: pd.DataFrame,
+                 unsmoothed: dict[str, list] | None = None) -> tuple[dict[str, Any], pd.DataFrame]:
     """One (setting, method) cell: its errors against the exact sweep (largest over omega_bar,
-    and at each frequency), its impact-band edges' errors, its time."""
+    and at each frequency), its impact-band edges' errors, its time; for the HBM, also its errors against
+    the HBM of the unsmoothed law at the same N (``unsmoothed``: its branch values at the grid), the
+    smoothing's own error, apart from the truncation's."""
     system = _setting_system(params, key, name, value)
     t0 = time.perf_counter()
     if method == "HBM":
@@ -223,6 +241,10 @@ def _effect_task(params: DrivelineParams, key: str, name: str, value: float, met
         row[f"at_{c}"] = g.at
         profile[f"err_{c}"] = g.profile / scale[EXTREMES[c]]
     row["points_compared"] = g.points
+    for c in cols:
+        # the smoothing's own error under the harmonic balance: against the unsmoothed HBM at the same N
+        row[f"own_{c}"] = (branch_gap(vals[c], unsmoothed[c], GRID).gap / scale[EXTREMES[c]]
+                           if unsmoothed is not None else np.nan)
     # the band edges: compared only where the sweep crosses each level as often as the exact one
     # does (a crossing lost in a restart's gap would otherwise pass for a narrower band)
     frame = sw.to_frame()
@@ -233,7 +255,9 @@ def _effect_task(params: DrivelineParams, key: str, name: str, value: float, met
     edges = [abs(a - b) / b for k in ("impact", "double_sided") for a, b in zip(bands[k], ex_bands[k])]
     complete = all(a == b for a, b in found.values())
     row["err_band_edges"] = float(max(edges)) if complete and np.all(np.isfinite(edges)) else np.nan
-    row["err_peaks"] = max(row[f"err_{c}"] for c in ("force_max", "force_min", "delta2_max", "delta2_min"))
+    peaks = ("force_max", "force_min", "delta2_max", "delta2_min")
+    row["err_peaks"] = max(row[f"err_{c}"] for c in peaks)
+    row["own_peaks"] = max(row[f"own_{c}"] for c in peaks) if unsmoothed is not None else np.nan
     return row, profile
 
 
@@ -257,8 +281,21 @@ def smoothing_effect(params: DrivelineParams | None = None, settings: tuple = SE
     ref = exact_reference(p)
     ex_frame = ref.frames["sweep"]
     ex_frame = ex_frame[ex_frame["direction"] == "up"].reset_index(drop=True)
-    tasks = [(p, k, n, v, "HBM", N, ex_frame) for (k, n, v) in settings for N in harmonics]
+    cols = list(EXTREMES)
+    # the unsmoothed HBM at each N (the analytical one, shared with its chapter), at the grid, sheet by sheet
+    un = {N: branch_values(default_sweep(p, N)["sweep"], GRID, cols) for N in harmonics}
+    h = 0.5 * p.b
+    scale = {"b/2": h, "delta1 range": float(ex_frame["delta1_max"].max() - ex_frame["delta1_min"].min()),
+             "largest |F|": float(max(ex_frame["force_max"].abs().max(), ex_frame["force_min"].abs().max()))}
+    ref_vals = branch_values(ex_frame, GRID, cols)
+    trunc = pd.DataFrame([{"harmonics": N, **{f"err_{c}": branch_gap(un[N][c], ref_vals[c], GRID).gap
+                                             / scale[EXTREMES[c]] for c in cols}} for N in harmonics])
+    trunc["err_peaks"] = trunc[[f"err_{c}" for c in ("force_max", "force_min", "delta2_max", "delta2_min")]].max(
+        axis=1)
+    tasks = [(p, k, n, v, "HBM", N, ex_frame, un[N]) for (k, n, v) in settings for N in harmonics]
     tasks += [(p, k, n, v, "NS", None, ex_frame) for (k, n, v) in settings]
+    # the integrator's floor: the NS of the unsmoothed law at the book's step
+    tasks.append((p, "exact", "none", 0.0, "NS", None, ex_frame))
     cost = [(t[5] or 4) * (3 if t[1] in ("I", "II") else 1) for t in tasks]   # kinked laws are slower
     with parallel.local_executor(workers) as ex:
         rows = parallel.run(_effect_task, tasks, ex, cost=cost)
@@ -266,26 +303,36 @@ def smoothing_effect(params: DrivelineParams | None = None, settings: tuple = SE
     profiles = pd.concat([r[1] for r in rows], ignore_index=True)
     t_exact = float(ref.frames["timing"]["seconds"].iloc[0])
     tab["seconds_vs_exact"] = tab["seconds"] / t_exact
+    floor = tab[tab["model"] == "exact"].iloc[0]
+    smooth = tab[tab["model"] != "exact"]
     claims = load_claims()
     lim = claims["smoothing_reaches_1pct"].threshold
-    good = tab[(tab["err_peaks"] <= lim) & (tab["err_band_edges"] <= lim)]
+    good = smooth[(smooth["err_peaks"] <= lim) & (smooth["err_band_edges"] <= lim)]
     rows_v = [verdict(
         "smoothing_reaches_1pct",
-        f"{len(good)} of {len(tab)}: " + (", ".join(f"{r.method} with Model {r.model} ({r.setting} {r.value:g})"
-                                                   for r in good.itertuples()) or "none"),
+        f"{len(good)} of {len(smooth)}: " + (", ".join(f"{r.method} with Model {r.model} ({r.setting} {r.value:g})"
+                                                      for r in good.itertuples()) or "none"),
         holds=bool(len(good)), claims=claims,
-        note="which of them is cheapest depends on the machine: see the accuracy-against-cost figure")]
-    hb = tab[tab["method"].str.startswith("HBM") & tab["sweep_ok"]]
-    spread = hb.groupby("harmonics")["err_peaks"].agg(lambda e: (e.max() - e.min()) / e.min())
-    rng = hb.groupby("harmonics")["err_peaks"].agg(["min", "max"])
+        note=f"the NS's own floor (the unsmoothed law at the book's step, 48 per contact-mode period): "
+             f"{floor.err_peaks * 100:.2g} % of the peaks; which cell is cheapest depends on the machine (the "
+             "cost table is this build's)")]
+    hb = smooth[smooth["method"].str.startswith("HBM") & smooth["sweep_ok"]]
+    t_by_n = trunc.set_index("harmonics")["err_peaks"]
+    per_setting = {}
+    for (m, n_, v), g in hb.groupby(["model", "setting", "value"], sort=False):
+        per_setting[f"Model {m} {n_} {v:g}"] = bool((g["own_peaks"].to_numpy()
+                                                     < t_by_n.loc[g["harmonics"]].to_numpy()).all())
     rows_v.append(verdict(
         "smoothing_hbm_truncation",
-        "; ".join(f"N={int(N)}: {rng.loc[N, 'min'] * 100:.1f}-{rng.loc[N, 'max'] * 100:.1f} % "
-                  f"(spread {spread[N]:.2f})" for N in spread.index),
-        holds=bool(len(spread) and spread.max() <= claims["smoothing_hbm_truncation"].threshold),
-        note=f"{len(hb)} complete HBM sweeps; the NS of the same settings reach "
-             f"{tab.loc[tab['method'] == 'NS', 'err_peaks'].min() * 100:.2g}-"
-             f"{tab.loc[tab['method'] == 'NS', 'err_peaks'].max() * 100:.2g} %", claims=claims))
+        "the smoothing's own error under the HBM (against the unsmoothed HBM at the same N) "
+        + ", ".join(f"N={int(N)}: {g['own_peaks'].min() * 100:.2g}-{g['own_peaks'].max() * 100:.2g} %"
+                    for N, g in hb.groupby("harmonics"))
+        + "; the truncation's (the unsmoothed HBM against the exact): "
+        + ", ".join(f"N={int(r.harmonics)}: {r.err_peaks * 100:.2g} %" for r in trunc.itertuples()),
+        settings=per_setting,
+        note="largest error of the delta2 and F_gu peaks over omega_bar, each branch solved at the 101 frequencies "
+             "sheet by sheet; a setting counts when its own error is below the truncation's at every N",
+        claims=claims))
     paper_ns = tab[(tab["model"] == "III") & (tab["setting"] == "eps2") & (tab["value"] == 1e-8) & (tab["method"] == "NS")]
     r = paper_ns.iloc[0]
     rows_v.append(verdict(
@@ -295,7 +342,57 @@ def smoothing_effect(params: DrivelineParams | None = None, settings: tuple = SE
         note="the NS of the book (48 steps per contact-mode period) with Model III at the paper's eps2, "
              "against the exact backlash", claims=claims))
     timing = tab[["model", "setting", "value", "method", "seconds", "seconds_vs_exact"]]
+    cost = machine_cost(timing)
     return Study("effect", {"accuracy": tab.drop(columns=["seconds", "seconds_vs_exact"]), "profiles": profiles,
-                            "timing": timing},
+                            "truncation": trunc, "timing": timing, "cost": cost},
                  claims_frame(rows_v), {"settings": [list(s) for s in settings], "harmonics": list(harmonics),
                                         "seconds_exact": t_exact})
+
+
+#: the columns of the effect chapter's display tables, in order
+METHODS = ("HBM N=6", "HBM N=8", "HBM N=10", "HBM N=12", "NS")
+
+
+def display_table(study: Study, column: str) -> pd.DataFrame:
+    """One quantity of the effect study as the chapter shows it: a row per smoothing setting (``Model III,
+    eps2 = 1e-05 mm``, ``Model I, sigma_g = 1e+04 1/mm``; the unsmoothed law's NS last, as the floor), a
+    column per method; ``column`` is a column of the accuracy table (``err_peaks``, ``own_peaks``,
+    ``err_band_edges``) or ``seconds`` (the timing table)."""
+    acc = study.frames["accuracy"]
+    if column == "seconds":
+        acc = acc.merge(study.frames["timing"], on=["model", "setting", "value", "method"])
+    if column not in acc:
+        raise ValueError(f"column must be one of the accuracy table's or 'seconds', got {column!r}")
+
+    def label(r) -> str:
+        if r.model == "exact":
+            return "unsmoothed (Eq. 4): the NS's own floor"
+        return f"Model {r.model}, {r.setting} = " + (f"{r.value * 1e3:g} mm" if r.model == "III"
+                                                       else f"{r.value * 1e-3:g} 1/mm")
+
+    acc = acc.assign(smoothing=[label(r) for r in acc.itertuples()])
+    methods = [m for m in METHODS if m in set(acc["method"])]
+    t = acc.pivot_table(index="smoothing", columns="method", values=column, sort=False, dropna=False)
+    return t.reindex(columns=methods).reset_index()
+
+
+def findings(study: Study) -> str:
+    """The effect chapter's conclusions as Markdown, every number formatted from the study's tables."""
+    acc, tr = study.frames["accuracy"], study.frames["truncation"]
+    floor = acc[acc["model"] == "exact"].iloc[0]
+    sm = acc[acc["model"] != "exact"]
+    hb, nsr = sm[sm["method"].str.startswith("HBM") & sm["sweep_ok"]], sm[sm["method"] == "NS"]
+    paper = nsr[(nsr["model"] == "III") & (nsr["setting"] == "eps2") & (nsr["value"] == 1e-8)]
+    tight = nsr[nsr["err_peaks"] <= 2 * floor.err_peaks]
+    lines = [
+        "- **Under the harmonic balance the truncation decides.** Against the exact solution the HBM misses the "
+        "peaks by " + ", ".join(f"{r.err_peaks * 100:.0f} % (N = {int(r.harmonics)})" for r in tr.itertuples())
+        + " without any smoothing; each smoothing adds its own error (against the unsmoothed HBM at the same N) of "
+        f"{hb['own_peaks'].min() * 100:.2g} to {hb['own_peaks'].max() * 100:.2g} %.",
+        f"- **Under the numerical simulation the smoothing decides, down to the integrator's floor.** The NS of the "
+        f"unsmoothed law at the book's step misses the exact peaks by {floor.err_peaks * 100:.2g} %: the floor. "
+        + (f"The paper's setting (Model III, eps2 = 1e-5 mm) gives {paper['err_peaks'].iloc[0] * 100:.2g} %; "
+           if len(paper) else "")
+        + f"{len(tight)} of {len(nsr)} smoothed settings are within twice the floor.",
+    ]
+    return "\n".join(lines)

@@ -378,7 +378,6 @@ def table3_feasibility(params: DrivelineParams | None = None, harmonics: tuple[i
     natural = _natural(PROCEDURES)
     nat = pat[pat["procedure"].isin(natural)]
     arc = pat[pat["method"] == "arclength"]
-    whole = nat[nat["cells_as_paper"] == nat["cells"]]
     per_cell = {}
     paper = {k: v for k, v in paper_table3().items() if k[1] in harmonics}
     cells = mp[mp["procedure"].isin(natural) & (mp["sigma_per_m"].isna() | (mp["sigma_per_m"] == p.sigma_g))]
@@ -393,18 +392,17 @@ def table3_feasibility(params: DrivelineParams | None = None, harmonics: tuple[i
     rows = [
         verdict(
             "table3_pattern_natural",
-            f"the whole pattern at {len(whole)} of {len(nat)} natural-stepping settings ("
-            + ", ".join(whole["procedure"]) + "); cells as the paper's at fewer than all settings: "
+            "the whole pattern; cells as the paper's at fewer than all settings: "
             + ("; ".join(shaky) if shaky else "none"),
-            holds=len(whole) > 0,
+            settings={r.procedure: bool(r.cells_as_paper == r.cells) for r in nat.itertuples()},
             note="Model III's column at the paper's Table 4 eps2 (N = 12: n = 16, which admits 3e-3 mm). "
-                 "The paper states no step, samples, iterations or tolerance; the grid varies each, and "
-                 "the verdict holds when some setting of the grid gives the paper's whole table",
+                 "The paper states no step, samples, iterations or tolerance; the grid varies each, and the "
+                 "status says at how many of its settings the paper's whole table comes out",
             claims=claims),
         verdict(
             "table3_pattern_arclength",
             "; ".join(f"{r.procedure}: {r.pattern} ({r.cells_as_paper} of {r.cells})" for r in arc.itertuples()),
-            holds=bool((arc["cells_as_paper"] == arc["cells"]).any()),
+            settings={r.procedure: bool(r.cells_as_paper == r.cells) for r in arc.itertuples()},
             note="pseudo-arclength passes the folds that stop natural stepping; with enough samples it "
                  "accomplishes Models I and II beyond six harmonics, where the paper says it never did",
             claims=claims),
@@ -448,10 +446,17 @@ def table4_min_eps2(params: DrivelineParams | None = None, harmonics: tuple[int,
         g = tab[(tab["harmonics"] == N) & tab["procedure"].isin(natural)]
         vals = g["eps2_min_m"].to_numpy() * 1e3
         others = tab[(tab["harmonics"] == N) & ~tab["procedure"].isin(natural)]
+        c = claims[f"table4_N{N}"]
+        ref = float(c.paper_value)
+        per = {r.procedure: bool(np.isfinite(r.eps2_min_m) and ref / c.tolerance <= r.eps2_min_m * 1e3
+                                 <= ref * c.tolerance) for r in g.itertuples()}
+        floor = bool(g["at_smallest_tried"].all())
         rows.append(verdict(
             f"table4_N{N}", (float(np.nanmin(vals)), float(np.nanmax(vals))) if np.isfinite(vals).any()
-            else float("nan"),
-            note="range over the natural-stepping settings (" + ", ".join(
+            else float("nan"), settings=per, censored=floor,
+            note=("every natural-stepping setting is feasible at the smallest eps2 searched (the paper's own "
+                  f"smallest, {lo * 1e3:g} mm): a bound, not a value. " if floor else "")
+            + "the natural-stepping settings (" + ", ".join(
                 f"{r.procedure}: {r.eps2_min_m * 1e3:.3g}" for r in g.itertuples()) + " mm); "
             + "; ".join(f"{r.procedure}: {r.eps2_min_m * 1e3:.3g} mm" for r in others.itertuples())
             + (f". Bisection to {rtol:.0%} from {lo * 1e3:g} mm (the paper's smallest)"),

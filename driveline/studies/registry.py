@@ -138,7 +138,7 @@ REGISTRY: tuple[Chapter, ...] = (
             effect.smoothing_convergence, ("ns", "orders"), ("tests/test_effect.py",),
             drawings=("effect.smoothing_convergence",)),
     Chapter("effect", "beyond the paper: the paper's title question", "what each smoothing costs",
-            "effect", "effect_of_smoothing", effect.smoothing_effect, ("accuracy", "profiles", "timing"),
+            "effect", "effect_of_smoothing", effect.smoothing_effect, ("accuracy", "profiles", "truncation", "timing", "cost"),
             ("tests/test_effect.py",),
             drawings=("effect.smoothing_effect",)),
     Chapter("unsmoothed", "beyond the paper: Sect. 5, an analytical formulation for HBM",

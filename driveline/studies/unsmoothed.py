@@ -41,7 +41,7 @@ from ..params import DrivelineParams
 from ..smoothing import ExactBacklash
 from ._base import Study, paper_params, require, sweep_frame
 
-__all__ = ["hbm_without_smoothing", "fold_origins", "observed_rate", "findings", "RANGE"]
+__all__ = ["hbm_without_smoothing", "default_sweep", "fold_origins", "observed_rate", "findings", "RANGE"]
 
 #: the range of every sweep
 RANGE = (0.5, 1.5)
@@ -65,14 +65,22 @@ def _exact_task(params: DrivelineParams) -> dict[str, Any]:
     return {"branch": br, "seconds": br.elapsed}
 
 
-def _sweep_task(params: DrivelineParams, N: int, model: str) -> dict[str, Any]:
-    """One default sweep: the analytical HBM of the unsmoothed law, or the paper's Model III (sampled)."""
+@cached
+def default_sweep(params: DrivelineParams, harmonics: int, model: str = "unsmoothed") -> dict[str, Any]:
+    """The library's default sweep over [0.5, 1.5] of the analytical HBM of the unsmoothed law (``model``
+    "unsmoothed") or of the paper's Model III (sampled AFT), its located folds and its wall time [s];
+    cached, so that every chapter that compares with it shares one computation."""
     sys_ = Driveline(params, ExactBacklash) if model == "unsmoothed" else Driveline(params)
     t0 = time.perf_counter()
-    sw = hbm.sweep(sys_, RANGE, harmonics=N, stability=False)
+    sw = hbm.sweep(sys_, RANGE, harmonics=harmonics, stability=False)
     seconds = time.perf_counter() - t0
     folds = hbm.locate_folds(sw) if sw.points else pd.DataFrame(columns=["omega_bar", "kind"])
-    return {"N": N, "model": model, "sweep": sw, "folds": folds, "seconds": seconds}
+    return {"N": harmonics, "model": model, "sweep": sw, "folds": folds, "seconds": seconds}
+
+
+def _sweep_task(params: DrivelineParams, N: int, model: str) -> dict[str, Any]:
+    """One default sweep (:func:`default_sweep`)."""
+    return default_sweep(params, N, model)
 
 
 def _pointwise_task(params: DrivelineParams, grid: tuple[float, ...], N: int, smaller: int | None,
