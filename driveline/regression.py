@@ -25,17 +25,34 @@ _CURVE_SUFFIXES = ("_max", "_mean", "_min", "_rms")
 
 
 def curve_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance of each point (rows of ``pts``, shape (m, 2)) to the polyline ``poly`` (k, 2)."""
-    if len(poly) == 1:
-        return np.linalg.norm(pts - poly[0], axis=1)
-    a, b = poly[:-1], poly[1:]
-    ab = b - a
-    L2 = np.einsum("ij,ij->i", ab, ab)
-    L2[L2 == 0] = 1.0
-    ap = pts[:, None, :] - a[None, :, :]
-    t = np.clip(np.einsum("mkj,kj->mk", ap, ab) / L2, 0.0, 1.0)
-    proj = a[None] + t[..., None] * ab[None]
-    return np.sqrt(((pts[:, None, :] - proj) ** 2).sum(-1)).min(axis=1)
+    """Distance of each point (rows of ``pts``, shape (m, 2)) to the polyline ``poly`` (k, 2).
+
+    Exact, and near-linear in m + k: a segment of length L whose midpoint lies
+    farther than ``d + L/2`` from a point is no nearer than the polyline's
+    nearest vertex ``d``. The segments are grouped by length (within a factor
+    of 4), and each group's midpoints in a k-d tree give, for every point, the
+    few segments that can be nearer.
+    """
+    from scipy.spatial import cKDTree
+
+    pts, poly = np.asarray(pts, float), np.asarray(poly, float)
+    out = cKDTree(poly).query(pts)[0]
+    a, ab = poly[:-1], np.diff(poly, axis=0)
+    L = np.sqrt(np.einsum("ij,ij->i", ab, ab))
+    seg = np.flatnonzero(L > 0)
+    if seg.size == 0:
+        return out
+    group = np.floor(np.log(L[seg] / L[seg].min()) / np.log(4.0)).astype(int)
+    for g in np.unique(group):
+        members = seg[group == g]
+        near = cKDTree(a[members] + 0.5 * ab[members]).query_ball_point(pts, out + 0.5 * L[members].max())
+        counts = np.fromiter(map(len, near), int, len(pts))
+        i = np.repeat(np.arange(len(pts)), counts)
+        k = members[np.fromiter((j for idx in near for j in idx), int, int(counts.sum()))]
+        ap = pts[i] - a[k]
+        t = np.clip(np.einsum("ij,ij->i", ap, ab[k]) / (L[k] * L[k]), 0.0, 1.0)
+        np.minimum.at(out, i, np.sqrt(((ap - t[:, None] * ab[k]) ** 2).sum(-1)))
+    return out
 
 
 def compare_curves(new: pd.DataFrame, ref: pd.DataFrame, curve_tol: float = 1e-2) -> list[str]:
@@ -88,9 +105,11 @@ def compare_frames(
         a, b = new[col], ref[col]
         if pd.api.types.is_numeric_dtype(b) and pd.api.types.is_numeric_dtype(a):
             x, y = a.to_numpy(float), b.to_numpy(float)
-            scale = np.nanmax(np.abs(y)) if np.any(np.isfinite(y)) else 0.0
+            finite = np.isfinite(y)
+            scale = np.max(np.abs(y[finite])) if finite.any() else 0.0
             same_nan = np.isnan(x) == np.isnan(y)
-            ok = same_nan & (np.isnan(y) | (np.abs(x - y) <= rtol * np.abs(y) + atol * scale))
+            with np.errstate(invalid="ignore"):   # an infinity matches only the same infinity
+                ok = same_nan & (np.isnan(y) | (x == y) | (finite & (np.abs(x - y) <= rtol * np.abs(y) + atol * scale)))
             if not ok.all():
                 i = int(np.argmin(ok))
                 problems.append(

@@ -44,3 +44,29 @@ def test_sweep_regression_is_by_curve_distance(tmp_path):
     # and so is a missing stretch of a curve
     cut = ref.drop(ref.index[(ref["case"] == "Model I") & ref["omega_bar"].between(0.8, 0.9)])
     assert any("Model I" in d for d in compare_curves(cut, ref))
+
+
+def test_infinities_match_only_themselves():
+    ref = pd.DataFrame({"d": [np.inf, 1.0, -np.inf, np.nan]})
+    assert compare_frames(ref.copy(), ref) == []
+    for i, v in ((0, 1e300), (2, np.inf), (1, np.inf), (3, 0.0)):
+        bad = ref.copy()
+        bad.loc[i, "d"] = v
+        assert compare_frames(bad, ref) != [], (i, v)
+
+
+def test_curve_distance_is_the_brute_force_distance_to_every_segment():
+    from driveline.regression import curve_distance
+
+    rng = np.random.default_rng(3)
+    # a random walk with steps over four decades, a zero-length segment and one long jump
+    steps = rng.normal(size=(400, 2)) * 10.0 ** rng.uniform(-3, 1, (400, 1))
+    poly = np.cumsum(np.vstack([steps[:200], [[0.0, 0.0]], [[300.0, -50.0]], steps[200:]]), axis=0)
+    pts = np.vstack([rng.normal(size=(300, 2)) * 30, poly[::7] + 1e-3])
+    a, ab = poly[:-1], np.diff(poly, axis=0)
+    L2 = np.where((ab ** 2).sum(1) > 0, (ab ** 2).sum(1), 1.0)
+    ap = pts[:, None] - a[None]
+    t = np.clip((ap * ab).sum(-1) / L2, 0, 1)
+    brute = np.sqrt(((ap - t[..., None] * ab) ** 2).sum(-1)).min(1)
+    assert np.allclose(curve_distance(pts, poly), brute, rtol=1e-12, atol=1e-12)
+    assert np.allclose(curve_distance(pts, poly[:1]), np.linalg.norm(pts - poly[0], axis=1))
