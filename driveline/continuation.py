@@ -26,7 +26,7 @@ from ._newton import newton
 __all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_change",
            "ORIENT_CONTINUOUS",
            "locate_fold", "MESSAGES", "END",
-           "STEP_MIN", "MAX_STEPS", "TURNED_BACK"]
+           "STEP_MIN", "MAX_STEPS", "TURNED_BACK", "STOPPED"]
 
 #: the cosine between successive tangents above which a change of the bordered determinant's sign is
 #: taken for a branch point crossed (the sign of travel follows it) rather than a turn (the tangent is
@@ -34,12 +34,13 @@ __all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "co
 ORIENT_CONTINUOUS = 0.999
 
 #: ContinuationPath.status values
-END, STEP_MIN, MAX_STEPS, TURNED_BACK = 0, 1, 2, 3
+END, STEP_MIN, MAX_STEPS, TURNED_BACK, STOPPED = 0, 1, 2, 3, 4
 MESSAGES = {
     END: "reached the end of the range",
     STEP_MIN: "the step size fell below h_min",
     MAX_STEPS: "the maximum number of steps was reached",
     TURNED_BACK: "the branch turned back and left the range through its start",
+    STOPPED: "stopped by the caller",
 }
 
 Fun = Callable[..., tuple[NDArray, NDArray | None, NDArray | None]]
@@ -63,7 +64,8 @@ class ContinuationPath:
     status : int
         0 reached the end of the range; 1 the step size fell below h_min; 2
         the maximum number of steps was reached; 3 the branch turned back and
-        left the range through its start (see :data:`MESSAGES`).
+        left the range through its start; 4 stopped by the caller's ``stop``
+        (see :data:`MESSAGES`).
     message : str
     iterations, nfev, njev : int
         Totals over all correctors (rejected steps included); every residual
@@ -287,6 +289,8 @@ def pseudo_arclength(
     progress: Callable[[float], None] | None = None,
     max_halvings: int = 30,
     step_limit: Callable[[NDArray, float], float] | None = None,
+    t0: NDArray | None = None,
+    stop: Callable[[ContinuationPath], str | None] | None = None,
 ) -> ContinuationPath:
     """Follow the solution branch of ``fun(u, lam) = 0`` from ``(u0, lam0)`` across ``span``.
 
@@ -325,6 +329,14 @@ def pseudo_arclength(
         (at least ``h_min``), for a residual that is smooth only up to known
         events ahead (the harmonic balance of a piecewise-linear law limits the
         step to a fraction of the distance to the next grazing).
+    t0 : ndarray, shape (n + 1,), optional
+        A direction the first tangent must not oppose (to resume a path in its
+        direction of travel); default: towards the end of ``span`` in lam.
+    stop : callable, optional
+        ``stop(path)`` after every accepted point: a string stops the path
+        there (status 4, the string appended to the message), None goes on
+        (:mod:`driveline.folds` stops at a number of cusps, or to renew the
+        normalisation of its null vector).
     """
     lo, hi = span
     direction = 1.0 if hi > lo else -1.0
@@ -335,8 +347,13 @@ def pseudo_arclength(
     r, Ju, Jl = fun(u, lam)
     path.nfev += 1
     n = u.size
-    prev = np.zeros(n + 1)
-    prev[n] = direction
+    if t0 is None:
+        prev = np.zeros(n + 1)
+        prev[n] = direction
+    else:
+        prev = np.asarray(t0, dtype=float)
+        if prev.shape != (n + 1,) or not np.all(np.isfinite(prev)) or not np.any(prev):
+            _v.fail("t0", f"a finite, nonzero direction of n + 1 = {n + 1} numbers", prev.shape)
     t = tangent(Ju, Jl, prev)
     # the direction of travel: the sign of the bordered determinant (the tangents' agreement alone
     # reversed the path at turns sharp within one step, as at the grazings of a piecewise-linear law)
@@ -426,6 +443,11 @@ def pseudo_arclength(
         path.tangents.append(t)
         if progress is not None:
             progress(lam)
+        why = stop(path) if stop is not None else None
+        if why is not None:
+            path.status = STOPPED
+            path.message = f"{MESSAGES[STOPPED]} at lam = {lam:.6g}: {why}"
+            return path
         factor = math.sqrt(target_iter / max(res.iterations, 1))
         h = float(np.clip(h * np.clip(factor, 0.5, 2.0), h_min, h_max))
         if step_limit is not None:
