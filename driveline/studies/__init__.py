@@ -12,6 +12,7 @@ module              chapters
 ``effect``          beyond the paper: the backlash solved exactly, and what each smoothing costs
 ``unsmoothed``      beyond the paper: harmonic balance without smoothing, against the exact branch
 ``maps``            beyond the paper: rattle maps of the paper's driveline and of one from a file
+``cusps``           beyond the paper: the cusps of Model III's fold curves in (omega_bar, eps2), beside Table 4
 ==================  ======================================================
 
 Each study returns a :class:`Study`: named DataFrames (the numbers behind
@@ -26,6 +27,7 @@ Units in every frame: SI; new tables carry the unit in the column name
 """
 
 from ._base import BranchGap, Study, branch_gap, branch_values, crossings, impact_bands
+from .cusps import fold_curves, fold_cusps
 from .effect import SETTINGS, exact_reference, observed_order, smoothing_convergence, smoothing_effect
 from .feasibility_study import (
     BASE,
@@ -70,5 +72,5 @@ __all__ = [
     "paper_table3", "paper_table4", "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy",
     "failure_diagnosis", "why_hbm_fails",
     "exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order",
-    "rattle_maps", "hbm_without_smoothing", "fold_origins",
+    "rattle_maps", "hbm_without_smoothing", "fold_origins", "fold_curves", "fold_cusps",
 ]
