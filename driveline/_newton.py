@@ -39,6 +39,11 @@ class NewtonResult:
     njev: int
     residual: float
     jacobian: NDArray[np.float64] | None = None
+    #: with ``history=True``: ``||r||`` at the start and after every iteration taken (length iterations + 1)
+    history: list[float] | None = None
+    #: with ``history=True``: the fraction of the Newton step each iteration accepted (1: the full step,
+    #: 0: the line search found none)
+    damping: list[float] | None = None
 
 
 def newton(
@@ -47,6 +52,7 @@ def newton(
     tol: float = 1e-10,
     max_iter: int = 30,
     max_halvings: int = 30,
+    history: bool = False,
 ) -> NewtonResult:
     """Solve ``r(x) = 0`` by Newton's method with a backtracking line search.
 
@@ -55,19 +61,29 @@ def newton(
     so that this is a relative criterion). The full Newton step is evaluated
     with its Jacobian; if it does not decrease ``||r||`` (Armijo, c = 1e-4),
     the line search halves it, evaluating residuals only, and the Jacobian
-    is evaluated once at the step it accepts.
+    is evaluated once at the step it accepts. With ``history``, the result
+    records ``||r||`` at the start and after every iteration, and the step
+    fraction each iteration accepted (the iteration itself is the same).
     """
     # a singular or non-finite Jacobian is a result (a status), not a warning
     with np.errstate(over="ignore", invalid="ignore", divide="ignore"), warnings.catch_warnings():
         warnings.simplefilter("ignore", sla.LinAlgWarning)
-        return _newton(fun, x0, tol, max_iter, max_halvings)
+        record: list[tuple[float, float]] | None = [] if history else None
+        out = _newton(fun, x0, tol, max_iter, max_halvings, record)
+    if record is not None:
+        out.history = [n for n, _ in record]
+        out.damping = [f for _, f in record[1:]]
+    return out
 
 
-def _newton(fun: Fun, x0: NDArray[np.float64], tol: float, max_iter: int, max_halvings: int) -> NewtonResult:
+def _newton(fun: Fun, x0: NDArray[np.float64], tol: float, max_iter: int, max_halvings: int,
+            record: list[tuple[float, float]] | None = None) -> NewtonResult:
     x = np.array(x0, dtype=float)
     r, J = fun(x, True)
     nfev = njev = 1
     norm = float(np.linalg.norm(r))
+    if record is not None:
+        record.append((norm, 1.0))
     for it in range(max_iter + 1):
         if not np.isfinite(norm) or not np.all(np.isfinite(J)):
             return NewtonResult(x, False, NON_FINITE, MESSAGES[NON_FINITE], it, nfev, njev, norm, J)
@@ -88,8 +104,8 @@ def _newton(fun: Fun, x0: NDArray[np.float64], tol: float, max_iter: int, max_ha
         nfev += 1
         njev += 1
         nt = float(np.linalg.norm(rt))
+        step = 1.0
         if not (np.isfinite(nt) and nt <= (1.0 - 1e-4) * norm):
-            step = 1.0
             for _ in range(max_halvings - 1):
                 step *= 0.5
                 xt = x + step * dx
@@ -99,9 +115,13 @@ def _newton(fun: Fun, x0: NDArray[np.float64], tol: float, max_iter: int, max_ha
                 if np.isfinite(nt) and nt <= (1.0 - 1e-4 * step) * norm:
                     break
             else:
+                if record is not None:
+                    record.append((norm, 0.0))   # the iteration accepted no step
                 return NewtonResult(x, False, LINE_SEARCH, MESSAGES[LINE_SEARCH], it + 1, nfev, njev, norm, J)
             rt, Jt = fun(xt, True)
             nfev += 1
             njev += 1
         x, r, J, norm = xt, rt, Jt, nt
+        if record is not None:
+            record.append((norm, step))
     return NewtonResult(x, False, MAX_ITER, MESSAGES[MAX_ITER], max_iter, nfev, njev, norm, J)

@@ -12,7 +12,7 @@
 """
 
 from .discretisation import AFT, HarmonicBalance, coefficients_of_samples, default_n_time, piecewise_linear
-from .solution import RESULT_STATUS, HBMResult, solve, stability
+from .solution import RESULT_STATUS, HBMResult, newton_at, solve, stability
 from .sweeps import (
                      AUTO_N_TIME,
                      SWEEP_STATUS,
@@ -25,6 +25,6 @@ from .sweeps import (
                      tangents,
 )
 
-__all__ = ["AFT", "piecewise_linear", "HarmonicBalance", "HBMResult", "HBMSweep", "SweepSettings", "solve", "sweep", "stability",
+__all__ = ["AFT", "piecewise_linear", "HarmonicBalance", "HBMResult", "HBMSweep", "SweepSettings", "solve", "newton_at", "sweep", "stability",
            "stability_along", "tangents", "locate_folds", "path_point", "default_n_time", "coefficients_of_samples",
            "RESULT_STATUS", "SWEEP_STATUS", "AUTO_N_TIME"]

@@ -19,7 +19,7 @@ from ..response import Status
 from ..system import MechanicalSystem
 from .discretisation import HarmonicBalance
 
-__all__ = ["HBMResult", "solve", "stability", "RESULT_STATUS"]
+__all__ = ["HBMResult", "solve", "stability", "newton_at", "RESULT_STATUS"]
 
 #: HBMResult.status: the statuses it can return (:class:`driveline.response.Status`) and their words
 RESULT_STATUS = {**{Status(k): v for k, v in NEWTON_MESSAGES.items()},
@@ -239,11 +239,19 @@ def accepted(hb: HarmonicBalance, u: NDArray, lam: float, iters: int, settings: 
     return res
 
 
-def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float, max_iter: int):
-    """Newton's method at fixed omega_bar from coefficients ``guess`` (physical units)."""
+def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float, max_iter: int,
+              history: bool = False):
+    """Newton's method at fixed omega_bar from coefficients ``guess`` (physical units).
+
+    The step natural stepping takes (:func:`~driveline.hbm.sweep`). Returns
+    the Newton result in the scaled unknowns (``x`` times ``hb.scale`` are the
+    coefficients); with ``history``, its ``history`` lists the scaled residual
+    norm at the start and after every iteration, its ``damping`` the step
+    fraction each iteration accepted.
+    """
     fun = hb.scaled(omega_bar=omega_bar)
     return newton(lambda u, jac=True: fun(u, 1.0, jac)[:2], np.asarray(guess, float).ravel() / hb.scale,
-                  tol, max_iter)
+                  tol, max_iter, history=history)
 
 
 def solve(
