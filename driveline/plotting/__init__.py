@@ -12,6 +12,7 @@ module                      drawings (each named as the study it draws)
 ``feasibility_study``       ``table3_feasibility``, ``table3_sigma``, ``table4_min_eps2``,
                             ``fig14_eps2_accuracy``
 ``mechanism``               ``why_hbm_fails``
+``stops``                   none yet (the stop-mechanism tests are tables)
 ``effect``                  ``exact_reference``, ``smoothing_convergence``, ``smoothing_effect``
 ``unsmoothed``              ``hbm_without_smoothing``
 ``maps``                    ``rattle_map`` (of a map's table: the book and the command line)
@@ -36,6 +37,7 @@ from . import (
     mechanism,
     model,
     smoothing,
+    stops,
     unsmoothed,
 )
 from ._style import (
@@ -75,7 +77,7 @@ from .smoothing import (
 from .unsmoothed import hbm_without_smoothing
 
 #: the drawing modules, in the order of the studies
-MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, effect, unsmoothed, maps)
+MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, stops, effect, unsmoothed, maps)
 
 __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the_page", "show_claims",
            "use_book_style",

@@ -9,6 +9,7 @@ module              chapters
 ``hbm_vs_ns``       Figs 8-12 and the NS accuracy: HBM against NS
 ``feasibility_study`` Tables 3 and 4, Fig. 14: when the HBM converges, under which procedure
 ``mechanism``       why it fails: folds, grazing events, failures matched to them
+``stops``           what stops natural stepping: every stop of the map put to separating tests
 ``effect``          beyond the paper: the backlash solved exactly, and what each smoothing costs
 ``unsmoothed``      beyond the paper: harmonic balance without smoothing, against the exact branch
 ``maps``            beyond the paper: rattle maps of the paper's driveline and of one from a file

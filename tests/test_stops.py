@@ -1,0 +1,146 @@
+"""The stop-mechanism tests (driveline.studies.stops): the attribution rules on synthetic rows, and one real
+stop (Model I at N = 8 under the base procedure) measured self-consistently."""
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import driveline as dl
+from driveline import hbm
+from driveline.studies import stops
+from driveline.studies.feasibility_study import BASE, PROCEDURES
+
+TESTS = ("step_over_2", "step_over_4", "iter_5x", "iter_200", "samples_4x")
+
+
+def row(**passes):
+    """A synthetic stop: no fold in the step, no remedy passing, except as given (``<test>=True``)."""
+    r = {"fold_between": passes.pop("fold_between", False)}
+    for k in ("exact_grazing_between", "hbm_grazing_between"):
+        r[k] = passes.pop(k, False)
+    converges = passes.pop("converges", ())
+    for t in TESTS:
+        r[f"{t}_passes"] = bool(passes.pop(t, False))
+        r[f"{t}_converges"] = r[f"{t}_passes"] or t in converges
+    assert not passes, passes
+    return r
+
+
+@pytest.mark.parametrize("passes, mechanism", [
+    ({"fold_between": True}, "fold"),
+    ({"step_over_2": True}, "step"),
+    ({"step_over_4": True}, "step"),
+    ({"step_over_2": True, "step_over_4": True}, "step"),
+    ({"iter_200": True}, "iterations"),
+    ({"iter_5x": True, "iter_200": True}, "iterations"),
+    ({"samples_4x": True}, "sampling"),
+    ({"step_over_4": True, "iter_5x": True}, "step or iterations"),
+    ({"step_over_2": True, "samples_4x": True}, "step or sampling"),
+    ({"iter_200": True, "samples_4x": True}, "iterations or sampling"),
+    ({"step_over_2": True, "iter_200": True, "samples_4x": True}, "step or iterations or sampling"),
+    ({}, "unattributed"),
+])
+def test_each_rule_on_a_synthetic_row(passes, mechanism):
+    got = stops.attribute(row(**passes))
+    assert got["mechanism"] == mechanism
+    assert mechanism in stops.MECHANISMS
+    assert got["passing"] == ", ".join(t for t in TESTS if passes.get(t))
+
+
+def test_nothing_separates_gives_unattributed():
+    # remedies that converge off the continued sheet (jumps) are not passes
+    got = stops.attribute(row(converges=("iter_200", "samples_4x"), exact_grazing_between=True))
+    assert got == {"mechanism": "unattributed", "passing": "", "jumped": "iter_200, samples_4x",
+                   "grazing_crossed": False}
+
+
+def test_a_fold_in_the_step_wins_and_remedies_that_converge_there_jumped():
+    got = stops.attribute(row(fold_between=True, converges=("iter_200",)))
+    assert got["mechanism"] == "fold" and got["jumped"] == "iter_200"
+
+
+def test_grazing_is_never_attributed_but_a_passing_remedy_across_it_is_said():
+    got = stops.attribute(row(iter_200=True, hbm_grazing_between=True))
+    assert got["mechanism"] == "iterations" and got["grazing_crossed"]
+    assert not stops.attribute(row(hbm_grazing_between=True))["grazing_crossed"]
+
+
+def test_a_row_without_a_test_is_refused():
+    r = row()
+    del r["samples_4x_passes"]
+    with pytest.raises(ValueError, match=r"row must hold every test's outcome \(samples_4x_passes\)"):
+        stops.attribute(r)
+
+
+def test_the_summary_counts_per_family_and_model():
+    df = pd.DataFrame({"family": ["base", "base", "step", "base"], "model": ["I", "I", "II", "II"],
+                       "mechanism": ["fold", "iterations", "fold", "unattributed"]})
+    s = stops.summary(df)
+    assert list(s.columns) == ["family", "model", "fold", "iterations", "unattributed", "stops"]
+    assert s.to_dict("records")[0] == {"family": "base", "model": "I", "fold": 1, "iterations": 1,
+                                       "unattributed": 0, "stops": 2}
+    assert s["stops"].sum() == 4 and list(s["family"]) == ["base", "base", "step"]
+
+
+def test_bad_arguments(p):
+    arc = next(q for q in PROCEDURES if q.method == "arclength")
+    with pytest.raises(ValueError, match="procedure must be a natural-stepping Procedure"):
+        stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, arc)
+    with pytest.raises(ValueError, match="variants must be model keys"):
+        stops.stop_mechanisms.uncached(p, variants=("IV",), exact_grazing=pd.DataFrame(columns=["omega_bar"]))
+    with pytest.raises(ValueError, match="refinements must be a tuple of integers >= 2, got"):
+        stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, refinements=(1,))
+
+
+@pytest.fixture(scope="module")
+def model_i_n8(p):
+    """The stop of the base procedure, Model I, N = 8 (the book's data: 0.855), with its runs."""
+    return stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, return_runs=True)
+
+
+def test_the_real_stop_is_the_maps(model_i_n8):
+    r, runs = model_i_n8
+    assert r["omega_bar_failed"] == pytest.approx(0.855) and r["omega_bar_last"] == pytest.approx(0.85)
+    assert r["n_time"] == 512 and r["model"] == "I" and r["family"] == "base"
+    # Newton as taken is the sweep's own failing step: the same residual, one record per iteration
+    assert r["newton_matches_sweep"] and r["newton_outcome"] == "out of iterations"
+    hist = np.array(r["newton_history_rel"])
+    assert len(hist) == r["newton_iterations"] + 1 == 41 and len(r["newton_damping"]) == 40
+    assert np.all(np.diff(hist) <= 0)   # the line search never accepts an increase
+    assert hist[-1] == pytest.approx(runs["sweep"].failures[0].residual, rel=1e-12)
+
+
+def test_the_real_stops_runs_lie_on_the_arclength_branch(model_i_n8):
+    r, runs = model_i_n8
+    up = runs["up"]
+    assert r["arclength_start_distance_scaled"] < 1e-9
+    # every point of the refined runs and of the passing iterations run is a solution of the branch there
+    for name in ("step_over_2", "step_over_4", "iterations"):
+        for q in runs[name].points[1:]:
+            sheets = up.at(q.omega_bar)
+            d = min(np.linalg.norm(hbm.path_point(s)[:-1] - hbm.path_point(q)[:-1]) for s in sheets)
+            assert d < 1e-7, (name, q.omega_bar, d)
+    # the continued sheet at the failing omega_bar is one of the branch's solutions there
+    sheet = runs["sheet"]
+    assert sheet is not None and not r["fold_between"] and r["sheet_reaches_failure"]
+    assert min(np.linalg.norm(hbm.path_point(s) - hbm.path_point(sheet)) for s in up.at(0.855)) < 1e-7
+    assert r["iter_200_sheet_distance_scaled"] < 1e-9
+
+
+def test_the_real_stops_measurements_agree_with_each_other(model_i_n8):
+    r, runs = model_i_n8
+    # the slope from the tangent and from the next arclength point: same sign, same size
+    assert np.sign(r["slope_d2min_m"]) == np.sign(r["slope_d2min_secant_m"])
+    assert 0.5 < r["slope_d2min_m"] / r["slope_d2min_secant_m"] < 2
+    assert 0 < r["tangent_omega_min_in_step"] <= r["tangent_omega_component"] < 1
+    assert abs(r["slope_d2min_m"]) <= r["slope_d2min_max_abs_in_step_m"] * 1.5
+    # the remedies' outcomes as the rows say, and the attribution from them
+    assert r["iterations_needed_at_failure"] > 40 and r["iter_5x_passes"] == (r["iterations_needed"] <= 200)
+    for t in ("step_over_2", "step_over_4", "samples_4x"):
+        assert r[f"{t}_passes"] == (r[f"{t}_reached"] >= 0.86 - 1e-9)
+    assert {k: r[k] for k in ("mechanism", "passing", "jumped", "grazing_crossed")} == stops.attribute(r)
+    assert r["mechanism"] == "iterations"
+    # the conditioning's baseline is the branch's points around the last one
+    assert r["cond_baseline_points"] >= 5 and np.isfinite(r["cond_ratio"])
+    # the HBM branch's own crossings change inside the failing step (a contact born inside the period)
+    assert r["crossings_failed_sheet"] != r["crossings_last"] and r["hbm_grazing_between"]
