@@ -51,7 +51,7 @@ def test_nothing_separates_gives_unattributed():
     # remedies that converge off the continued sheet (jumps) are not passes
     got = stops.attribute(row(converges=("iter_200", "samples_4x"), exact_grazing_between=True))
     assert got == {"mechanism": "unattributed", "passing": "", "jumped": "iter_200, samples_4x",
-                   "grazing_crossed": False}
+                   "grazing_crossed": False, "on_sheet_checked": True}
 
 
 def test_a_fold_in_the_step_wins_and_remedies_that_converge_there_jumped():
@@ -63,6 +63,12 @@ def test_grazing_is_never_attributed_but_a_passing_remedy_across_it_is_said():
     got = stops.attribute(row(iter_200=True, hbm_grazing_between=True))
     assert got["mechanism"] == "iterations" and got["grazing_crossed"]
     assert not stops.attribute(row(hbm_grazing_between=True))["grazing_crossed"]
+
+
+def test_without_the_sheet_a_pass_is_convergence_alone_and_said():
+    got = stops.attribute({**row(step_over_4=True), "sheet_reaches_failure": False})
+    assert got["mechanism"] == "step" and not got["on_sheet_checked"]
+    assert stops.attribute({**row(fold_between=True), "sheet_reaches_failure": False})["on_sheet_checked"]
 
 
 def test_a_row_without_a_test_is_refused():
@@ -138,7 +144,8 @@ def test_the_real_stops_measurements_agree_with_each_other(model_i_n8):
     assert r["iterations_needed_at_failure"] > 40 and r["iter_5x_passes"] == (r["iterations_needed"] <= 200)
     for t in ("step_over_2", "step_over_4", "samples_4x"):
         assert r[f"{t}_passes"] == (r[f"{t}_reached"] >= 0.86 - 1e-9)
-    assert {k: r[k] for k in ("mechanism", "passing", "jumped", "grazing_crossed")} == stops.attribute(r)
+    assert {k: r[k] for k in ("mechanism", "passing", "jumped", "grazing_crossed", "on_sheet_checked")} \
+        == stops.attribute(r)
     assert r["mechanism"] == "iterations"
     # the conditioning's baseline is the branch's points around the last one
     assert r["cond_baseline_points"] >= 5 and np.isfinite(r["cond_ratio"])

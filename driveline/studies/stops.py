@@ -262,7 +262,8 @@ def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_gr
                    guess=last.coefficients)
     runs.update(up=up, down=dn)
     row.update(arclength_up_status=int(up.status), arclength_down_status=int(dn.status),
-               arclength_points=len(up.points) + len(dn.points))
+               arclength_points=len(up.points) + len(dn.points),
+               arclength_up_reached=float(max((q.omega_bar for q in up.points), default=np.nan)))
     sheet = None
     if len(up.points) >= 2:
         T = hbm.tangents(up)
@@ -387,6 +388,11 @@ def attribute(row: Mapping[str, Any], refinements: tuple[int, ...] = (2, 4),
 
     Rules, in order:
 
+    Where the arclength sweep stops before the failing omega_bar without a
+    fold (``sheet_reaches_failure`` False), the continued sheet is not known
+    there and a remedy passes by converging alone: ``on_sheet_checked`` is
+    then False.
+
     1. **"fold"**: the first fold of the continued sheet lies between the last
        converged point and the failing omega_bar (``fold_between``): the sheet
        natural stepping was on does not exist at the failing omega_bar, and no
@@ -419,7 +425,8 @@ def attribute(row: Mapping[str, Any], refinements: tuple[int, ...] = (2, 4),
     -------
     dict
         ``mechanism``, ``passing`` (the passing tests, comma separated),
-        ``jumped`` (tests that converge off the continued sheet), ``grazing_crossed``.
+        ``jumped`` (tests that converge off the continued sheet), ``grazing_crossed``,
+        ``on_sheet_checked``.
     """
     tests = {"step": [f"step_over_{k}" for k in refinements], "iterations": list(iteration_tests),
              "sampling": [sampling_test]}
@@ -438,8 +445,9 @@ def attribute(row: Mapping[str, Any], refinements: tuple[int, ...] = (2, 4),
     else:
         mechanism = "unattributed"
     grazing = bool(row.get("exact_grazing_between", False)) or bool(row.get("hbm_grazing_between", False))
+    checked = bool(row.get("fold_between", False)) or bool(row.get("sheet_reaches_failure", True))
     return {"mechanism": mechanism, "passing": ", ".join(passing), "jumped": ", ".join(jumped),
-            "grazing_crossed": bool(grazing and passing)}
+            "grazing_crossed": bool(grazing and passing), "on_sheet_checked": checked}
 
 
 def _stop_task(params: DrivelineParams, variant: str, harmonics: int, proc: Procedure,
@@ -488,15 +496,20 @@ def stop_mechanisms(params: DrivelineParams | None = None, procedures: tuple[Pro
         (``step_over_2``, ``step_over_4``, ``iter_5x``, ``iter_200``,
         ``samples_4x``) with ``_converges``, ``_passes``, ``_reached`` (the
         largest omega_bar its run reached) and ``_sheet_distance_scaled``, and
-        ``iterations_needed_at_failure``; the geometry (``tangent_omega_component``,
-        ``slope_d2min_m`` from the tangent and ``slope_d2min_secant_m`` from
-        the next arclength point, ``first_fold_omega_bar`` of the continued
-        sheet, ``fold_between``, ``nearest_fold_*``, ``sheet_reaches_failure``);
+        ``iterations_needed_at_failure``; the geometry (``arclength_*`` status,
+        points and the largest omega_bar the up sweep reached,
+        ``tangent_omega_component`` at the last point and its smallest value
+        over the failing step ``tangent_omega_min_in_step``, ``slope_d2min_m``
+        from the tangent and ``slope_d2min_secant_m`` from the next arclength
+        point, ``slope_d2min_max_abs_in_step_m``, ``first_fold_omega_bar`` of
+        the continued sheet, ``fold_between``, ``nearest_fold_*``,
+        ``sheet_reaches_failure``);
         grazing (``exact_grazing_*``, ``exact_fold_*``, ``hbm_grazing_*``,
         ``crossings_last`` and ``crossings_failed_sheet``); conditioning
         (``cond_last``, ``cond_baseline_median`` and its points,
         ``cond_ratio``, ``cond_failed_sheet``); the attribution
-        (``mechanism``, ``passing``, ``jumped``, ``grazing_crossed``); ``seconds``.
+        (``mechanism``, ``passing``, ``jumped``, ``grazing_crossed``,
+        ``on_sheet_checked``); ``seconds``.
     """
     p = paper_params(params)
     for q in procedures:
