@@ -12,7 +12,7 @@
 """
 
 from .discretisation import AFT, HarmonicBalance, coefficients_of_samples, default_n_time, piecewise_linear
-from .solution import RESULT_STATUS, HBMResult, solve, stability
+from .solution import RESULT_STATUS, HBMResult, newton_at, solve, stability
 from .sweeps import (
     AUTO_N_TIME,
     SWEEP_STATUS,
@@ -29,6 +29,6 @@ from .sweeps import (
 )
 
 __all__ = ["AFT", "piecewise_linear", "HarmonicBalance", "HBMResult", "HBMSweep", "SweepSettings", "GrazingStep",
-           "solve", "sweep", "stability", "stability_along", "tangents", "locate_folds", "path_point", "unstable_counts",
+           "solve", "newton_at", "sweep", "stability", "stability_along", "tangents", "locate_folds", "path_point", "unstable_counts",
            "stability_changes", "default_n_time", "coefficients_of_samples", "RESULT_STATUS", "SWEEP_STATUS",
            "AUTO_N_TIME"]
