@@ -44,7 +44,7 @@ from . import _validate as _v
 from .response import Status
 from .system import MechanicalSystem
 
-__all__ = ["NSResult", "NSSweep", "steady_state", "sweep", "integrate", "reference_period", "default_steps",
+__all__ = ["NSResult", "NSSweep", "steady_state", "periodic_orbit", "sweep", "integrate", "reference_period", "default_steps",
            "RESULT_STATUS", "SWEEP_STATUS"]
 
 # --------------------------------------------------------------------------
@@ -324,6 +324,7 @@ def reference_period(system: MechanicalSystem, y0: NDArray, omega_bar: float, rt
 #: NSResult.status: the statuses it can return (:class:`driveline.response.Status`) and their words
 RESULT_STATUS = {
     Status.CONVERGED: "periodic steady state reached",
+    Status.MAX_ITER: "the shooting iterations ran out (periodic_orbit)",
     Status.MAX_PERIODS: "no steady state within max_periods",
     Status.NON_FINITE: "the state became non-finite",
 }
@@ -347,7 +348,8 @@ class NSResult(response.PeriodicResult):
     success : bool
     status : Status
         0 periodic steady state reached; 6 no steady state within max_periods;
-        4 the state became non-finite (see :data:`RESULT_STATUS`).
+        4 the state became non-finite; 1 the shooting iterations ran out
+        (:func:`periodic_orbit` only; see :data:`RESULT_STATUS`).
     message : str
     iterations : int
         Newton iterations of the shooting (0 when plain periods reached the state).
@@ -572,6 +574,74 @@ def steady_state(
     return result(Y[:, :N], False, Status.MAX_PERIODS,
                   f"{RESULT_STATUS[Status.MAX_PERIODS]} = {max_periods}: the state still changes by {res:.2g} "
                   f"(scaled) over a period, tolerance {rtol:g}", res, mult)
+
+
+def periodic_orbit(system: MechanicalSystem, omega_bar: float, y0: NDArray, steps_per_period: int | None = None,
+                   points_per_mode: int = 48, rtol: float = 1e-9, max_shooting: int = 20) -> NSResult:
+    """The periodic orbit of the discrete map nearest ``y0``, stable or not, with its monodromy's multipliers.
+
+    Newton's method on the Poincare map (as the shooting of
+    :func:`steady_state`), but without the filter that keeps only attractors:
+    an unstable orbit (the middle sheet of a fold, say) is returned too. Its
+    multipliers are the eigenvalues of the discrete map's derivative, to set
+    against another method's (Hill's for the harmonic balance).
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+    omega_bar : float
+        Normalised excitation frequency (> 0).
+    y0 : ndarray, shape (2 ndof,)
+        Start state (displacements then velocities) at t = 0, e.g. another
+        method's orbit.
+    steps_per_period, points_per_mode
+        As in :func:`steady_state`.
+    rtol : float
+        Tolerance on the scaled change of the state over one period (> 0).
+    max_shooting : int
+        Newton iterations.
+
+    Returns
+    -------
+    NSResult
+        ``method`` ``"shooting (any stability)"``; ``multipliers`` and
+        ``stable`` of the converged orbit; status 0, 1 (the iterations ran
+        out) or 4 (non-finite). Never raises on non-convergence.
+    """
+    t_start = time.perf_counter()
+    w = _v.positive_float("omega_bar", omega_bar)
+    rtol = _v.real("rtol", rtol, positive=True)
+    max_shooting = _check_positive_int("max_shooting", max_shooting)
+    prep = _Prepared(system)
+    steps = default_steps(prep, w, points_per_mode) if steps_per_period is None else steps_per_period
+    steps = _check_positive_int("steps_per_period", steps)
+    y = np.asarray(y0, dtype=float).copy()
+    if y.shape != (2 * prep.n,):
+        _v.fail("y0", f"{2 * prep.n} entries (displacements then velocities)", f"shape {y.shape}")
+    omega = w * system.omega_ref
+    h = 2 * math.pi / omega / steps
+    settings = {"steps_per_period": steps, "rtol": rtol, "max_shooting": max_shooting}
+    res, mult, status = math.inf, None, Status.MAX_ITER
+    for it in range(max_shooting + 1):
+        yT, _, Phi = prep.run(y, 0.0, h, steps, omega, tangent=True)
+        if not (np.all(np.isfinite(yT)) and np.all(np.isfinite(Phi))):
+            status = Status.NON_FINITE
+            break
+        res = _scaled_norm(yT - y, prep, omega)
+        if res <= rtol:
+            status, mult = Status.CONVERGED, np.linalg.eigvals(Phi)
+            break
+        if it == max_shooting:
+            break
+        # least squares: a singular shooting matrix (a multiplier at +1) stalls, it does not raise
+        y = y + np.linalg.lstsq(Phi - np.eye(2 * prep.n), -(yT - y), rcond=None)[0]
+    Y = prep.run(y, 0.0, h, steps, omega, record=True)[1][:, :steps] if status == Status.CONVERGED else \
+        np.empty((2 * prep.n, 0))
+    msg = RESULT_STATUS[status] + (f" after {it} iterations; scaled residual {res:.2g}, tolerance {rtol:g}"
+                                   if status != Status.NON_FINITE else "")
+    return NSResult(system, h * np.arange(Y.shape[1]), Y, w, status == Status.CONVERGED, status, msg, it,
+                    it + 1, res, steps, 1, "shooting (any stability)", mult, None, 0, it + 1,
+                    time.perf_counter() - t_start, settings)
 
 
 # --------------------------------------------------------------------------

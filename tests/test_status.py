@@ -33,7 +33,7 @@ def check(result, status, table):
 def test_every_status_has_its_words():
     assert set(hbm.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.LINE_SEARCH, S.SINGULAR, S.NON_FINITE, S.HOMOTOPY}
     assert set(hbm.SWEEP_STATUS) == set(SweepStatus)
-    assert set(ns.RESULT_STATUS) == {S.CONVERGED, S.MAX_PERIODS, S.NON_FINITE}
+    assert set(ns.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.MAX_PERIODS, S.NON_FINITE}
     assert set(exact.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.CHATTERING, S.NON_FINITE}
     assert set(ns.SWEEP_STATUS) == {SweepStatus.COMPLETE, SweepStatus.WITH_FAILURES}
     # every solver's statuses are members of the one table, so one number has one meaning
@@ -109,6 +109,13 @@ def test_ns_statuses(linear2):
     r = ns.steady_state(grow, 1.0, steps_per_period=256, max_periods=400, method="periods")
     check(r, S.NON_FINITE, ns.RESULT_STATUS)
     assert r.t.size == 0 and r.y.shape == (2, 0)
+    # the orbit of any stability: one Newton step for a linear system; iterations run out; non-finite
+    orbit = ns.periodic_orbit(linear2, 1.1, np.zeros(4), steps_per_period=512)
+    check(orbit, 0, ns.RESULT_STATUS)
+    assert orbit.iterations == 1 and orbit.multipliers is not None
+    check(ns.periodic_orbit(dl.Driveline(dl.DrivelineParams.paper()), 0.9, np.zeros(6), max_shooting=1), S.MAX_ITER,
+          ns.RESULT_STATUS)
+    check(ns.periodic_orbit(grow, 1.0, np.full(2, 1e308), steps_per_period=256), S.NON_FINITE, ns.RESULT_STATUS)
     ok = ns.sweep(linear2, [1.0, 1.1], steps_per_period=512)
     check(ok, 0, ns.SWEEP_STATUS)
     bad = ns.sweep(grow, [1.0], steps_per_period=256, max_periods=400, method="periods")

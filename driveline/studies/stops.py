@@ -48,13 +48,13 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-from .. import exact, hbm, parallel
+from .. import hbm, parallel
 from ..cache import cached
 from ..paper import Driveline
 from ..params import DrivelineParams
-from ..smoothing import ExactBacklash
 from ._base import paper_params
-from .feasibility_study import MODELS, PROCEDURES, RANGE, Procedure
+from .feasibility_study import MODELS, PROCEDURES, Procedure
+from .unsmoothed import exact_branch
 
 __all__ = ["NATURAL", "MECHANISMS", "REMEDIES", "stop_tests", "attribute", "stop_mechanisms", "summary"]
 
@@ -459,7 +459,6 @@ def _stop_task(params: DrivelineParams, variant: str, harmonics: int, proc: Proc
 @cached
 def stop_mechanisms(params: DrivelineParams | None = None, procedures: tuple[Procedure, ...] = NATURAL,
                     variants: tuple[str, ...] = ("I", "II", "III"), harmonics: tuple[int, ...] = (6, 8, 10, 12),
-                    exact_grazing: pd.DataFrame | None = None, exact_folds: pd.DataFrame | None = None,
                     workers: int | None = None) -> pd.DataFrame:
     """Every stop of the map's natural-stepping procedures, tested and attributed: one row per stop.
 
@@ -476,10 +475,6 @@ def stop_mechanisms(params: DrivelineParams | None = None, procedures: tuple[Pro
     variants : tuple of str
         Backlash models ("I", "II", "III" at the parameters' sigma_g and eps2).
     harmonics : tuple of int
-    exact_grazing, exact_folds : DataFrame, optional
-        ``grazing`` and ``folds`` of the exact branch over the map's range;
-        computed here (:func:`driveline.exact.branch`, about 90 s) when
-        ``exact_grazing`` is None. Pass them in to compute them once.
     workers : int, optional
         Local processes (default: every core).
 
@@ -517,9 +512,8 @@ def stop_mechanisms(params: DrivelineParams | None = None, procedures: tuple[Pro
     for m in variants:
         if m not in MODELS:
             raise ValueError(f"variants must be model keys ({', '.join(MODELS)}), got {m!r}")
-    if exact_grazing is None:
-        br = exact.branch(Driveline(p, ExactBacklash), RANGE)
-        exact_grazing, exact_folds = br.grazing, br.folds
+    br = exact_branch(p)   # the exact branch's grazings and folds (shared, cached)
+    exact_grazing, exact_folds = br.grazing, br.folds
     tasks = [(p, m, N, q, exact_grazing, exact_folds) for q in procedures for m in variants for N in harmonics]
     cost = [t[2] * t[3].samples(t[2]) for t in tasks]
     with parallel.local_executor(workers) as ex:

@@ -41,7 +41,7 @@ from ..params import DrivelineParams
 from ..smoothing import ExactBacklash
 from ._base import Study, paper_params, require, sweep_frame
 
-__all__ = ["hbm_without_smoothing", "default_sweep", "fold_origins", "observed_rate", "findings", "RANGE"]
+__all__ = ["hbm_without_smoothing", "default_sweep", "exact_branch", "fold_origins", "observed_rate", "findings", "RANGE"]
 
 #: the range of every sweep
 RANGE = (0.5, 1.5)
@@ -59,9 +59,16 @@ def observed_rate(N: np.ndarray, err: np.ndarray) -> float:
     return float(np.polyfit(np.log(N[ok]), np.log(err[ok]), 1)[0])
 
 
+@cached
+def exact_branch(params: DrivelineParams) -> exact.ExactBranch:
+    """The driveline's exact branch over :data:`RANGE` (:func:`driveline.exact.branch` of the
+    unsmoothed backlash; about 100 s), cached so that every chapter that needs its folds, grazings
+    or stability shares one computation."""
+    return exact.branch(Driveline(params, ExactBacklash), RANGE)
+
+
 def _exact_task(params: DrivelineParams) -> dict[str, Any]:
-    sys_ = Driveline(params, ExactBacklash)
-    br = exact.branch(sys_, RANGE)
+    br = exact_branch(params)
     return {"branch": br, "seconds": br.elapsed}
 
 
