@@ -24,8 +24,8 @@ from matplotlib.figure import Figure
 
 from ..tables import table
 
-__all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "use_book_style", "fit_page", "for_the_page",
-           "show_claims", "sweep_lines", "band_lines"]
+__all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "LEGEND_PLACES", "use_book_style", "fit_page",
+           "for_the_page", "show_claims", "sweep_lines", "band_lines", "legend", "place_legends"]
 
 MM = 1e3  # m -> mm
 
@@ -37,6 +37,11 @@ DPI = 110
 COLORS = {"I": "tab:blue", "II": "black", "III": "tab:red", "exact": "0.6"}
 
 STYLES = {"I": ":", "II": "--", "III": "-."}
+
+#: where :func:`legend` tries a legend, in this order, inside its axes
+LEGEND_PLACES = ("upper right", "upper left", "lower left", "lower right", "center left", "center right",
+                 "upper center", "lower center", "center")
+
 
 def use_book_style() -> None:
     """Matplotlib settings shared by every figure of the book."""
@@ -78,12 +83,72 @@ def fit_page(fig: Figure, width: float = PAGE_WIDTH) -> Figure:
         _relayout(fig)
     # the saved image is the tight box of everything drawn (a legend outside the axes widens it)
     for _ in range(3):
+        if isinstance(fig.get_layout_engine(), matplotlib.layout_engine.ConstrainedLayoutEngine):
+            fig.draw_without_rendering()  # a constrained layout is done at draw time
         tight = fig.get_tightbbox(fig.canvas.get_renderer()).width
         if tight <= width * 1.001:
             break
         w, h = fig.get_size_inches()
         fig.set_size_inches(w - (tight - width) - 0.02, h)
         _relayout(fig)
+    place_legends(fig)
+    return fig
+
+
+def legend(ax, *args, places: tuple[str, ...] = LEGEND_PLACES, **kwargs):
+    """An axes legend placed where it covers no data and no text, once the figure has its final size.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes whose entries the legend shows.
+    *args, **kwargs
+        What :meth:`matplotlib.axes.Axes.legend` takes (not ``loc``).
+    places : tuple of str
+        The locations to try, in order (:data:`LEGEND_PLACES`); :func:`place_legends`
+        (called by :func:`fit_page`) keeps the first where the legend covers
+        nothing, else the one where it covers least.
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+    """
+    leg = ax.legend(*args, loc=places[0], **kwargs)
+    leg._driveline_places = tuple(places)
+    return leg
+
+
+def place_legends(fig: Figure) -> Figure:
+    """Move every legend made by :func:`legend` to the first of its places where it covers nothing.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A laid-out figure (its size and layout final).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``, its legends moved.
+    """
+    from .check import legend_clashes
+
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    legends = [leg for leg in legends if getattr(leg, "_driveline_places", None)]
+    if not legends:
+        return fig
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for leg in legends:
+        best = None
+        for place in leg._driveline_places:
+            leg.set_loc(place)
+            n = legend_clashes(leg, fig, renderer)
+            if best is None or n < best[0]:
+                best = (n, place)
+            if n == 0:
+                break
+        leg.set_loc(best[1])
     return fig
 
 def _relayout(fig: Figure) -> None:

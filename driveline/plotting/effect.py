@@ -20,21 +20,13 @@ from ._style import (
 __all__ = ['exact_reference', 'smoothing_convergence', 'smoothing_effect']
 
 
-def _slope_label(ax, x, y, order, color):
-    ok = np.isfinite(y) & (y > 0)
-    if ok.sum() >= 2:
-        i = np.nonzero(ok)[0][len(np.nonzero(ok)[0]) // 2]
-        ax.annotate(f"order {order:.2f}", (x[i], y[i]), textcoords="offset points", xytext=(6, -12),
-                    fontsize=7, color=color)
-
-
 @for_the_page
 def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figure:
     """The exact backlash swept up (line) and down (markers): delta2 and F_gu extremes against omega_bar;
     ``smoothed``, a sweep table, is drawn beneath it (broad grey) when given."""
     use_book_style()
     df = study.frames["sweep"]
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
     for ax, cols, scale, unit in ((a, ("delta2_max", "delta2_mean", "delta2_min"), MM, "mm"),
                                   (bx, ("force_max", "force_min"), 1.0, "N")):
         if smoothed is not None:
@@ -48,11 +40,11 @@ def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figur
                     label="exact, down" if j == 0 else None)
         ax.set_xlabel(r"$\bar\omega$")
         ax.set_ylabel(("$\\delta_2$ max, mean, min" if unit == "mm" else "$F_{gu}$ max, min") + f" [{unit}]")
-        ax.legend(fontsize=8, loc="lower left" if unit == "mm" else "upper left")
     band_lines(a, study.settings["b_m"])
-    a.set_title("(a) relative displacement of the unloaded gears", fontsize=10)
+    a.set_title("(a) unloaded gears' relative displacement", fontsize=10)
     bx.set_title("(b) mesh force", fontsize=10)
-    fig.tight_layout()
+    # one legend for both, below them: the extremes fill every corner of each panel
+    fig.legend(*a.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
     return fig
 
 
@@ -62,7 +54,9 @@ def smoothing_convergence(study: Study) -> Figure:
     observed orders; (c) the HBM of the exact law against N, with the best an N-term series can do."""
     use_book_style()
     ns, orders, hb = study.frames["ns"], study.frames["orders"], study.frames["hbm_exact"]
-    fig, axes = plt.subplots(1, 3, figsize=(13.5, 4.3))
+    # 2 x 2: (a) and (b) above, (c) and the legends below
+    fig, grid = plt.subplots(2, 2, figsize=(6, 6.6), layout="constrained")
+    axes, keys = [grid[0, 0], grid[0, 1], grid[1, 0]], grid[1, 1]
     marks = {w: m for w, m in zip(sorted(ns["omega_bar"].unique()), ("o", "s", "^", "v"))}
     for ax, models, xl in ((axes[0], ("III",), r"$\varepsilon_2$ [mm]"),
                            (axes[1], ("I", "II"), r"$1/\sigma_g$ [mm]")):
@@ -71,34 +65,35 @@ def smoothing_convergence(study: Study) -> Figure:
                 d = ns[(ns["model"] == m) & (ns["omega_bar"] == w)].sort_values("value")
                 x = (d["value"] if m == "III" else 1.0 / d["value"]).to_numpy() * MM
                 y = d["err_delta2_min"].to_numpy()
-                ax.loglog(x, y, marker=mk, ms=4, color=COLORS[m], ls=STYLES[m],
-                          label=f"Model {m}, $\\bar\\omega$ = {w:g}")
+                # the observed order in the legend (labels on the lines would collide where they crowd)
                 o = orders[(orders["model"] == m) & (orders["omega_bar"] == w)]["order_delta2_min"]
-                if len(o):
-                    _slope_label(ax, x, y, float(o.iloc[0]), COLORS[m])
+                order = f", order {float(o.iloc[0]):.2f}" if len(o) else ""
+                ax.loglog(x, y, marker=mk, ms=4, color=COLORS[m], ls=STYLES[m],
+                          label=f"({'a' if m == 'III' else 'b'}) Model {m}, $\\bar\\omega$ = {w:g}{order}")
         ax.set_xlabel(xl)
         ax.set_ylabel(r"$|\delta_{2,\min} - \delta_{2,\min}^{exact}|$ / (b/2)")
-        ax.legend(fontsize=7)
-    axes[0].set_title("(a) NS of Model III as $\\varepsilon_2 \\to 0$", fontsize=10)
-    axes[1].set_title("(b) NS of Models I, II as $\\sigma_g \\to \\infty$", fontsize=10)
+    axes[0].set_title("(a) NS, Model III," "\n" r"$\varepsilon_2 \to 0$", fontsize=10)
+    axes[1].set_title("(b) NS, Models I, II," "\n" r"$\sigma_g \to \infty$", fontsize=10)
     c = axes[2]
     ok = hb[hb["success"]]
-    c.loglog(ok["harmonics"], ok["rms_delta2_rel"], "o-", color="tab:blue", label="HBM of the exact law")
+    c.loglog(ok["harmonics"], ok["rms_delta2_rel"], "o-", color="tab:blue", label="(c) HBM of the exact law")
     c.loglog(hb["harmonics"], hb["rms_truncation_delta2_rel"], "--", color="0.5",
-             label="the exact orbit's own N-term series")
+             label="(c) the exact orbit's own N-term series")
     bad = hb[~hb["success"]]
     if len(bad):
         floor = float(np.nanmin(hb["rms_truncation_delta2_rel"])) * 0.5
         c.loglog(bad["harmonics"], np.full(len(bad), floor), "x", color="tab:red", ms=7,
-                 label="no convergence")
+                 label="(c) no convergence")
     c.axvline(study.settings["contact_harmonic"], color="0.6", lw=0.8)
     c.annotate("contact mode", (study.settings["contact_harmonic"], c.get_ylim()[1]), fontsize=7,
                rotation=90, va="top", ha="right", color="0.4")
     c.set_xlabel("harmonics N")
     c.set_ylabel(r"RMS of $\delta_2(t) - \delta_2^{exact}(t)$ / (b/2)")
-    c.set_title(f"(c) HBM, no smoothing, $\\bar\\omega$ = {study.settings['hbm_omega_bar']:g}", fontsize=10)
-    c.legend(fontsize=7)
-    fig.tight_layout()
+    c.set_title("(c) HBM, no smoothing," "\n" f"$\\bar\\omega$ = {study.settings['hbm_omega_bar']:g}",
+                fontsize=10)
+    keys.axis("off")
+    entries = [h for ax in axes for h in zip(*ax.get_legend_handles_labels())]
+    keys.legend([h for h, _ in entries], [lab for _, lab in entries], loc="center", fontsize=7)
     return fig
 
 
@@ -110,7 +105,8 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     use_book_style()
     acc, prof = study.frames["accuracy"], study.frames["profiles"]
     tim = timing if timing is not None else study.frames.get("timing")
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1.15, 1]})
+    # stacked, each legend beside its panel: the points and the curves fill the panels
+    fig, (a, bx) = plt.subplots(2, 1, figsize=(6, 7.4), layout="constrained")
     d = acc.merge(tim, on=["model", "setting", "value", "method"]) if tim is not None else acc.assign(seconds=np.nan)
     mk = {"NS": "s"}
     for r in d.itertuples():
@@ -127,13 +123,13 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     if len(good) and good["seconds"].notna().any():
         g = good.loc[good["seconds"].idxmin()]
         a.plot(g["seconds"], g["err_peaks"], "o", ms=14, mfc="none", color="tab:green")
-        a.annotate(f"cheapest within {limit:.0%}: {g['method']}, Model {g['model']} "
-                   f"({g['setting']} {g['value']:g})", (g["seconds"], g["err_peaks"]),
-                   textcoords="offset points", xytext=(-10, -22), fontsize=7, ha="center", color="tab:green")
+        a.plot([], [], "o", ms=9, mfc="none", color="tab:green",
+               label=f"cheapest within {limit:.0%}:\n{g['method']}, Model {g['model']}\n"
+                     f"({g['setting']} {g['value']:g})")
     a.set_xlabel("time of the sweep [s] (this machine, this run)")
     a.set_ylabel(r"largest error of the $\delta_2$, $F_{gu}$ peaks (relative)")
     a.set_title("(a) accuracy against cost, against the exact solution", fontsize=10)
-    a.legend(fontsize=7, ncol=2, loc="lower left")
+    a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     p = prof[(prof["model"] == "III") & (prof["setting"] == "eps2") & np.isclose(prof["value"], 1e-8)]
     styles = {"NS": ("tab:red", "-"), "HBM N=6": ("tab:blue", "-"), "HBM N=12": ("tab:blue", "--")}
     floor = 1e-6  # errors below it (outside the impact band every method is near exact) drawn on it
@@ -148,6 +144,5 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     bx.set_ylabel("error against the exact solution (relative)")
     bx.set_ylim(floor * 0.7, 3)
     bx.set_title(r"(b) Model III at the paper's $\varepsilon_2$ = 1e-5 mm", fontsize=10)
-    bx.legend(fontsize=7, ncol=1, loc="center right")
-    fig.tight_layout()
+    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import textwrap
+
 import matplotlib
 import matplotlib.pyplot as plt
 import numpy as np
@@ -12,6 +14,7 @@ from ..studies import Study
 from ._style import (
     MM,
     for_the_page,
+    legend,
     sweep_lines,
     use_book_style,
 )
@@ -45,7 +48,7 @@ def _min_eps2_panel(ax, tab: pd.DataFrame, natural: list[str], n: int, b_m: floa
     ax.set_xticks(Ns)
     ax.set_xlabel("number of harmonics N")
     ax.set_ylabel(r"smallest feasible $\varepsilon_2$ [mm]")
-    ax.legend(fontsize=7, loc="lower right")
+    legend(ax, fontsize=7)
 
 
 @for_the_page
@@ -61,8 +64,8 @@ def table3_feasibility(study: Study) -> Figure:
     paper = {(m, int(N)): bool(ok) for m, N, ok in study.settings["paper_table3"]}
     fams = list(dict.fromkeys(mp["family"]))
     heights = [mp[mp["family"] == f]["procedure"].nunique() for f in fams]
-    fig, axes = plt.subplots(len(fams), 1, figsize=(11, 0.55 * sum(heights) + 1.6 * len(fams)),
-                             gridspec_kw={"height_ratios": heights}, squeeze=False)
+    fig, axes = plt.subplots(len(fams), 1, figsize=(6, 0.3 * sum(heights) + 0.75 * len(fams) + 0.6),
+                             gridspec_kw={"height_ratios": heights}, squeeze=False, layout="constrained")
     for ax, fam in zip(axes[:, 0], fams):
         d = mp[mp["family"] == fam]
         procs = list(dict.fromkeys(d["procedure"]))
@@ -76,24 +79,27 @@ def table3_feasibility(study: Study) -> Figure:
                 if np.isnan(grid[i, j]):
                     continue
                 m, N = variants[j // len(Ns)], Ns[j % len(Ns)]
-                ax.text(j, i, "O" if grid[i, j] else "x", ha="center", va="center", fontsize=9)
+                ax.text(j, i, "O" if grid[i, j] else "x", ha="center", va="center", fontsize=8)
                 key = {"I": "I", "II": "II", "III at Table 4": "III"}.get(m)
                 if key and bool(grid[i, j]) != paper.get((key, N)):
                     ax.add_patch(matplotlib.patches.Rectangle((j - 0.5, i - 0.5), 1, 1, fill=False, lw=1.8,
                                                               ec="black"))
-        ax.set_yticks(range(len(procs)), procs, fontsize=8)
-        ax.set_xticks(range(grid.shape[1]), [str(N) for _ in variants for N in Ns], fontsize=8)
+        # long procedure names on two lines
+        ax.set_yticks(range(len(procs)), [textwrap.fill(q, 24) for q in procs], fontsize=7)
+        ax.set_xticks(range(grid.shape[1]), [str(N) for _ in variants for N in Ns], fontsize=7)
+        ax.tick_params(length=2, pad=1)
         for k in range(1, len(variants)):
             ax.axvline(k * len(Ns) - 0.5, color="white", lw=3)
         ax.set_title(f"{fam}", fontsize=9, loc="left")
         ax.grid(False)
-    top = axes[0, 0]
-    for k, m in enumerate(variants):
-        label = {"I": "Model I", "II": "Model II", "III at Table 4": "Model III, Table 4 $\\varepsilon_2$",
-                 "III": "Model III, $\\varepsilon_2$ = 1e-5 mm"}[m]
-        top.text(k * len(Ns) + (len(Ns) - 1) / 2, -0.9, label, ha="center", va="bottom", fontsize=9)
-    axes[-1, 0].set_xlabel("number of harmonics N (framed: differs from the paper's Table 3)")
-    fig.tight_layout()
+    # the model of each group of columns, above the first panel
+    labels = {"I": "Model I", "II": "Model II", "III at Table 4": "Model III,\nTable 4 $\\varepsilon_2$",
+              "III": "Model III,\n$\\varepsilon_2$ = 1e-5 mm"}
+    top = axes[0, 0].secondary_xaxis("top")
+    top.set_xticks([k * len(Ns) + (len(Ns) - 1) / 2 for k in range(len(variants))],
+                   [labels[m] for m in variants], fontsize=8)
+    top.tick_params(length=0)
+    axes[-1, 0].set_xlabel("N (framed: differs from the paper's Table 3)", fontsize=9)
     return fig
 
 
@@ -135,7 +141,7 @@ def fig14_eps2_accuracy(study: Study) -> Figure:
     (b) the smallest feasible eps2 against N."""
     use_book_style()
     df = study.frames["sweep"]
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.6), gridspec_kw={"width_ratios": [1.6, 1]})
+    fig, (a, bx) = plt.subplots(2, 1, figsize=(6, 7.6))
     colors = {6: "tab:blue", 8: "tab:red", 10: "black", 12: "tab:green"}
     styles = {6: "-", 8: ":", 10: "--", 12: "-."}
     for N in sorted(df["harmonics"].unique()):
@@ -152,7 +158,7 @@ def fig14_eps2_accuracy(study: Study) -> Figure:
     a.set_xlabel(r"$\bar\omega$")
     a.set_ylabel(r"$\delta_1$ max, mean, min [rad]")
     a.set_title("(a) each N at the paper's Table 4 $\\varepsilon_2$", fontsize=10)
-    a.legend(fontsize=7)
+    legend(a, fontsize=7)
     _min_eps2_panel(bx, study.frames["min_eps2"], study.settings["natural"], study.settings["n"],
                     study.settings["b_m"])
     bx.set_title("(b) smallest feasible $\\varepsilon_2$ (Table 4)", fontsize=10)

@@ -12,6 +12,7 @@ from ._style import (
     STYLES,
     band_lines,
     for_the_page,
+    legend,
     sweep_lines,
     use_book_style,
 )
@@ -34,7 +35,7 @@ def fig07_model_sweeps(study: Study) -> Figure:
     ax.set_ylabel(r"$\delta_2$ max, mean, min [mm]")
     ax.set_title(f"HBM, N = {study.settings['harmonics']} (thin dotted: unstable by Hill's method)",
                  fontsize=10)
-    ax.legend(loc="lower left")
+    legend(ax)
     fig.tight_layout()
     return fig
 
@@ -44,7 +45,7 @@ def fig13_eps2_effect(study: Study) -> Figure:
     """Fig. 13: (a) delta2 max/mean/min and (b) RMS for several eps2."""
     use_book_style()
     df = study.frames["sweep"]
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     colors = ["tab:blue", "tab:red", "black"]
     styles = ["-", ":", "--"]
     for e, c, ls in zip(df["eps2_m"].unique(), colors, styles):
@@ -59,6 +60,6 @@ def fig13_eps2_effect(study: Study) -> Figure:
     for ax in (a, bx):
         ax.set_xlabel(r"$\bar\omega$")
         ax.set_ylabel("[mm]")
-    a.legend(loc="lower left")
-    fig.tight_layout()
+    # below the panels: neither has an empty corner
+    fig.legend(*bx.get_legend_handles_labels(), loc="outside lower center", ncol=3)
     return fig

@@ -11,6 +11,7 @@ from ._style import (
     MM,
     band_lines,
     for_the_page,
+    legend,
     sweep_lines,
     use_book_style,
 )
@@ -33,7 +34,7 @@ def _pair_panels(study: Study, cols: list[tuple[str, str, str, float]], ylabel_u
             ax.set_ylabel(f"{name} [{ylabel_units[i]}]")
             ax.set_title(rf"$\bar\omega$ = {w}", fontsize=10)
         axes[-1, j].set_xlabel("t [ms]")
-    axes[0, 0].legend(loc="best")
+    legend(axes[0, 0])
     fig.tight_layout()
     return fig
 
@@ -56,7 +57,7 @@ def _spectrum_panels(study: Study, name: str, unit: str, scale: float) -> Figure
         axes[1, j].set_ylabel("phase [rad]")
         axes[1, j].set_xlabel("harmonic")
         axes[1, j].set_ylim(-np.pi * 1.05, np.pi * 1.05)
-    axes[0, 0].legend()
+    legend(axes[0, 0])
     fig.tight_layout()
     return fig
 
@@ -81,7 +82,7 @@ def fig08_hbm_vs_ns(study: Study) -> Figure:
     ax.set_xlabel(r"$\bar\omega$")
     ax.set_ylabel(r"$\delta_2$ max, mean, min [mm]")
     ax.set_title("Harmonic balance (Model III) against numerical simulation", fontsize=10)
-    ax.legend(loc="lower left")
+    legend(ax)
     fig.tight_layout()
     return fig
 
@@ -132,6 +133,6 @@ def ns_accuracy(study: Study) -> Figure:
                 textcoords="offset points", fontsize=8)
     ax.set_xlabel("RK4 steps per period of the 4.2 kHz contact mode")
     ax.set_ylabel("|relative error|")
-    ax.legend(fontsize=7)
+    legend(ax, fontsize=7)
     fig.tight_layout()
     return fig

@@ -7,6 +7,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
 
 from ._style import (
     for_the_page,
@@ -45,7 +46,9 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
         y = amp if frame[amp].nunique() > 1 else mean
     other = mean if y == amp else amp
     panels = sorted(frame[other].unique())[:4]
-    fig, axes = plt.subplots(1, len(panels), figsize=(6.2 * len(panels), 4.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(panels), figsize=(6.2 * len(panels) + 1.6, 4.6), squeeze=False,
+                             layout="constrained")
+    handles: dict[str, object] = {}
     for ax, val in zip(axes[0], panels):
         d = frame[frame[other] == val]
         xs, ys = np.sort(d[x].unique()), np.sort(d[y].unique())
@@ -62,23 +65,32 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
         bad = d[~d["success"].astype(bool)]
         if len(bad):
             ex, ey = edges(xs), edges(ys)
-            for k, r in enumerate(bad.itertuples()):
+            for r in bad.itertuples():
                 i, j = np.searchsorted(ys, getattr(r, y)), np.searchsorted(xs, getattr(r, x))
                 ax.add_patch(mpatches.Rectangle((ex[j], ey[i]), ex[j + 1] - ex[j], ey[i + 1] - ey[i], fill=False,
-                                                hatch="////", edgecolor="0.35", lw=0.0,
-                                                label="failed (no steady state)" if k == 0 else None))
+                                                hatch="////", edgecolor="0.35", lw=0.0))
         pos = RI[np.isfinite(RI) & (RI > 0)]
         if pos.size and len(xs) > 1 and len(ys) > 1:
             # three decades below the largest: lower levels only trace the edge of the impact region
             top = np.floor(np.log10(pos.max()))
             levels = 10.0 ** np.arange(max(top - 2, np.floor(np.log10(pos.min()))), top + 1)
-            cs = ax.contour(xs, ys, np.where(np.isfinite(RI), RI, 0.0), levels=levels, colors="k", linewidths=0.7)
-            ax.clabel(cs, fmt=lambda v: f"{v:g} W", fontsize=7)
-        for px, py, lab in points or []:
+            # each level its own line style, named in the legend (labels on the lines would collide where
+            # the levels crowd together, on the regime boundaries)
+            styles = [":", "--", "-"][-len(levels):] if len(levels) <= 3 else None
+            ax.contour(xs, ys, np.where(np.isfinite(RI), RI, 0.0), levels=levels, colors="k", linewidths=0.8,
+                       linestyles=styles)
+            for v, ls in zip(levels, styles or ["-"] * len(levels)):
+                handles.setdefault(f"rattle index {v:g} W", Line2D([], [], color="k", lw=0.8, ls=ls))
+        for k, (px, py, lab) in enumerate(points or []):
             ax.plot(px, py, "o", mfc="white", mec="k", ms=7)
-            ax.annotate(lab, (px, py), textcoords="offset points", xytext=(6, 6), fontsize=8)
+            # labels alternately above and below their points, so that neighbours do not run together
+            ax.annotate(lab, (px, py), textcoords="offset points", xytext=(0, 7 if k % 2 == 0 else -7),
+                        fontsize=8, ha="center", va="bottom" if k % 2 == 0 else "top",
+                        bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8})
         for k, c in REGIME_COLORS.items():
-            ax.plot([], [], "s", color=c, ms=9, label=k)
+            handles.setdefault(k, mpatches.Patch(color=c))
+        if len(bad):
+            handles.setdefault("failed (no steady state)", mpatches.Patch(fill=False, hatch="////", ec="0.35"))
         ax.set_xlabel({"omega_bar": r"$\bar\omega$", "speed_rpm": "engine speed [rpm]",
                        "frequency_Hz": "excitation frequency [Hz]"}.get(x, x))
         what, unit = y.split("_", 1)
@@ -86,6 +98,6 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
                       + f" [{unit.replace('_', ' ')}]")
         ax.set_title(title + (f" ({other.split('_')[0]} {val:g})" if len(panels) > 1 else ""), fontsize=10)
         ax.grid(False)
-        ax.legend(fontsize=7, loc="lower right", framealpha=0.85, frameon=True)
-    fig.tight_layout()
+    # beside the map, which fills its axes
+    fig.legend(list(handles.values()), list(handles), loc="outside right upper", fontsize=7)
     return fig

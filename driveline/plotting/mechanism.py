@@ -25,7 +25,7 @@ def why_hbm_fails(study: Study) -> Figure:
     df, folds, graz = study.frames["sweep"], study.frames["folds"], study.frames["grazing"]
     fails = study.frames["failures"]
     Ns = study.settings["figure_harmonics"]
-    fig = plt.figure(figsize=(10, 3.3 * (len(Ns) + 1)))
+    fig = plt.figure(figsize=(6, 2.6 * (len(Ns) + 1) + 0.6), layout="constrained")
     gs = fig.add_gridspec(len(Ns) + 1, 2)
     axes = [fig.add_subplot(gs[i, :]) for i in range(len(Ns))]
     for ax, N in zip(axes, Ns):
@@ -44,8 +44,9 @@ def why_hbm_fails(study: Study) -> Figure:
         ax.set_xlim(0.7, 1.25)
         ax.set_ylabel(r"$\delta_{2,\min}$ [mm]")
         ax.set_title(f"N = {N}", fontsize=10)
-        ax.legend(fontsize=7, loc="lower left")
     axes[-1].set_xlabel(r"$\bar\omega$")
+    # one legend for the branch panels, above them: the branch fills every corner of each
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=2, fontsize=8)
     at = study.frames["at_fold"]
     if len(at):
         full, zoom = fig.add_subplot(gs[-1, 0]), fig.add_subplot(gs[-1, 1])
@@ -55,19 +56,20 @@ def why_hbm_fails(study: Study) -> Figure:
         full.plot(t, d2 * MM, color="tab:blue")
         for sgn in (1, -1):
             full.axhline(sgn * h * MM, color="0.4", lw=0.8)
-        full.set_title(rf"(a) $\delta_2(t)$ at the fold $\bar\omega$ = {at['omega_bar'].iloc[0]:.5f}, "
-                       f"N = {Ns[0]}", fontsize=10)
+        full.set_title(rf"(a) $\delta_2(t)$ at the fold" "\n"
+                       rf"$\bar\omega$ = {at['omega_bar'].iloc[0]:.5f}, N = {Ns[0]}", fontsize=10)
         full.set_xlabel("t [ms]")
         full.set_ylabel(r"$\delta_2$ [mm]")
         # the back-flank contact, in micrometres from -b/2, against the smoothing zone [-B2, -B1]
         near = np.abs(d2 + h) < 3 * (B2 - B1)
         zoom.plot(t[near], (d2[near] + h) * 1e6, ".", ms=2, color="tab:blue")
-        for y, lab, ls in ((h - B1, "$-B_1$", ":"), (0.0, "$-b/2$", "-"), (h - B2, "$-B_2$", "--")):
+        # -b/2 and -B2 lie a hundredth of a micrometre apart: one label above its line, one below
+        for y, lab, ls, dy in ((h - B1, "$-B_1$", ":", 0), (0.0, "$-b/2$", "-", 2), (h - B2, "$-B_2$", "--", -2)):
             zoom.axhline(y * 1e6, color="0.3", lw=0.9, ls=ls)
-            zoom.annotate(lab, (t[near].max() if near.any() else 0, y * 1e6), xytext=(3, 0),
-                          textcoords="offset points", fontsize=8, va="center")
-        zoom.set_title(r"(b) on the back flank: $\delta_2 + b/2$ against the smoothing zone", fontsize=10)
+            zoom.annotate(lab, (t[near].max() if near.any() else 0, y * 1e6), xytext=(3, dy),
+                          textcoords="offset points", fontsize=8,
+                          va={0: "center", 2: "bottom", -2: "top"}[dy])
+        zoom.set_title("(b) on the back flank:\n" r"$\delta_2 + b/2$ against the smoothing zone", fontsize=10)
         zoom.set_xlabel("t [ms]")
         zoom.set_ylabel(r"$\delta_2 + b/2$ [$\mu$m]")
-    fig.tight_layout()
     return fig

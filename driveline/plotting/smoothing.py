@@ -12,6 +12,7 @@ from ._style import (
     MM,
     STYLES,
     for_the_page,
+    legend,
     use_book_style,
 )
 
@@ -35,7 +36,7 @@ def _model3_panels(
     a.set_xlabel(r"$\rho_u$ [mm]")
     a.set_ylabel(r"$F_{gu}$ [N]")
     a.set_title("(a) Model III near b/2")
-    a.legend()
+    legend(a)
     bx.plot(eps1[xname] * xunit_scale, eps1["eps1_m"] * MM, "o-", color="k", ms=3)
     bx.set_ylabel(r"$\varepsilon_1$ [mm]")
     bx.set_title(r"(b) $\varepsilon_1 = (n-1)\,\varepsilon_2$")
@@ -54,7 +55,7 @@ def fig03_unit_steps(study: Study) -> Figure:
     ax.set_xlabel(r"$\theta_{r1}$ [mm]")
     ax.set_ylabel("U [-]")
     ax.set_title(rf"Smoothed unit steps, $\sigma_g$ = {study.settings['sigma_per_m']:.0e} 1/m")
-    ax.legend()
+    legend(ax)
     fig.tight_layout()
     return fig
 
@@ -65,7 +66,8 @@ def fig04_model3_order(study: Study) -> Figure:
     labels = {f"F_n{n}_N": f"n = {n}" for n in study.settings["n_values"]}
     fig, bx = _model3_panels(study, labels, "n", 1.0)
     bx.set_xlabel("order n")
-    fig.suptitle(rf"Model III, $\varepsilon_2$ = {study.settings['eps2_m'] * MM:g} mm", y=1.02)
+    fig.suptitle(rf"Model III, $\varepsilon_2$ = {study.settings['eps2_m'] * MM:g} mm")
+    fig.tight_layout()
     return fig
 
 
@@ -79,7 +81,8 @@ def fig05_model3_eps2(study: Study) -> Figure:
     bx.set_xlabel(r"$\varepsilon_2$ [mm]")
     bx.set_xscale("log")
     bx.set_yscale("log")
-    fig.suptitle(f"Model III, n = {study.settings['n']}", y=1.02)
+    fig.suptitle(f"Model III, n = {study.settings['n']}")
+    fig.tight_layout()
     return fig
 
 
@@ -88,8 +91,9 @@ def fig06_model_comparison(study: Study) -> Figure:
     """Fig. 6: Models I, II, III; rows: each sigma; columns: full range, -b/2, +b/2."""
     use_book_style()
     sigmas = study.settings["sigmas_per_m"]
-    fig, axes = plt.subplots(len(sigmas), 3, figsize=(12, 3.4 * len(sigmas)), squeeze=False)
-    titles = {"full": "(a) whole range", "left": "(b) near -b/2", "right": "(c) near +b/2"}
+    fig, axes = plt.subplots(len(sigmas), 3, figsize=(6, 2.5 * len(sigmas) + 0.9), squeeze=False,
+                             layout="constrained")
+    titles = {"full": "(a) whole range", "left": "(b) near $-b/2$", "right": "(c) near $+b/2$"}
     half_b = study.settings["b_m"] / 2
     # zoom panels: x as the distance from the contact point, in micrometres
     xmap = {
@@ -106,16 +110,16 @@ def fig06_model_comparison(study: Study) -> Figure:
             ax.plot(x, df[f"F_I_s{s:.0e}_N"], ls=STYLES["I"], color=COLORS["I"], label="Model I")
             ax.plot(x, df[f"F_II_s{s:.0e}_N"], ls=STYLES["II"], color=COLORS["II"], label="Model II")
             ax.plot(x, df["F_III_N"], ls=STYLES["III"], color=COLORS["III"], label="Model III")
-            ax.set_title(f"{titles[key]}, sigma = {s:.0e} 1/m", fontsize=9)
+            if ax in axes[0]:
+                ax.set_title(titles[key], fontsize=9)
             ax.set_xlabel(xlabel)
-        row[0].set_ylabel(r"$F_{gu}$ [N]")
+        row[0].set_ylabel(f"$\\sigma_g$ = {s:.0e} 1/m\n" + r"$F_{gu}$ [N]")
         for ax in row[1:]:
             ax.set_ylim(-12, 12)
-    axes[0, 0].legend(loc="upper left")
+    fig.legend(*axes[0, 0].get_legend_handles_labels(), loc="outside lower center", ncol=4)
     fig.suptitle(
-        rf"Models I, II (sigma as marked) and III ($\varepsilon_2$ = {study.settings['eps2_m'] * MM:g} mm, "
+        rf"Models I, II ($\sigma_g$ by row) and III ($\varepsilon_2$ = {study.settings['eps2_m'] * MM:g} mm, "
         f"n = {study.settings['n']})",
-        y=1.0,
+        fontsize=10,
     )
-    fig.tight_layout()
     return fig
