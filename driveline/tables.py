@@ -18,10 +18,13 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-__all__ = ["table", "header", "number", "UNITS", "SYMBOLS", "DASH"]
+__all__ = ["table", "noted_table", "NotedTable", "header", "number", "UNITS", "SYMBOLS", "DASH", "CELL_PADDING"]
 
 #: what a table shows where a value does not apply (NaN, None)
 DASH = "\u2014"
+
+#: the padding of every cell, so that neighbouring columns of words never run together
+CELL_PADDING = "0.25em 0.75em"
 
 #: unit suffixes of column names, longest first, and how a header writes them
 UNITS = {
@@ -181,9 +184,92 @@ def _style(df: pd.DataFrame, digits, rename, formats, colours, raw_html, caption
         st = st.set_properties(subset=text, **{"text-align": "left", "white-space": "normal"})
     st = st.set_table_styles({c: [{"selector": "th", "props": f"text-align: {'left' if c in text else 'right'};"}]
                               for c in df.columns}, overwrite=False)
+    st = st.set_table_styles([{"selector": "th, td", "props": f"padding: {CELL_PADDING}; vertical-align: top;"}],
+                             overwrite=False)
     for c, cmap in colours.items():
         if c in df.columns:
             st = st.map(lambda s, cmap=cmap: f"background-color: {cmap.get(s, '')}", subset=[c])
     if caption:
         st = st.set_caption(caption)
     return st
+
+
+class NotedTable:
+    """A table whose rows each carry a note, shown in a row of its own below them (HTML)."""
+
+    def __init__(self, html_text: str) -> None:
+        self.html = html_text
+
+    def to_html(self) -> str:
+        """The table as HTML.
+
+        Returns
+        -------
+        str
+        """
+        return self.html
+
+    def _repr_html_(self) -> str:
+        return self.html
+
+
+def noted_table(frame: pd.DataFrame, columns: list[str], notes: list[str], *,
+                colours: Mapping[str, Mapping[str, str]] | None = None, rename: Mapping[str, str] | None = None,
+                collapse_at: int = 160) -> NotedTable:
+    """A table of words whose long texts go below each row instead of squeezing the columns.
+
+    Each row of ``frame`` is one row of ``columns``, followed by a row that
+    spans them all holding the ``notes`` columns (``"<header>: <text>"``,
+    joined by " · "; empty ones left out). A note row longer than
+    ``collapse_at`` characters is collapsed: a ``<details>`` element whose
+    summary is its beginning.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        The rows (values shown as text, n/a as a dash).
+    columns : list of str
+        The columns of the table, in order.
+    notes : list of str
+        The columns shown below each row.
+    colours : mapping, optional
+        ``{column: {value: css colour}}``: background colours of cells.
+    rename : mapping, optional
+        Headers to use instead of the ones read from the column names.
+    collapse_at : int
+        Note rows longer than this many characters are collapsed.
+
+    Returns
+    -------
+    NotedTable
+        An object a notebook shows as an HTML table.
+    """
+    colours, rename = colours or {}, rename or {}
+    missing = [c for c in (*columns, *notes) if c not in frame.columns]
+    if missing:
+        raise ValueError(f"columns and notes must be columns of the frame ({', '.join(map(str, frame.columns))}), "
+                         f"got {missing}")
+    pad = f"padding: {CELL_PADDING}; text-align: left; vertical-align: top;"
+    head = "".join(f'<th style="{pad}">{html.escape(rename.get(c, header(c)))}</th>' for c in columns)
+    body = []
+    for r in frame.to_dict("records"):
+        cells = []
+        for c in columns:
+            v = number(r[c])
+            bg = colours.get(c, {}).get(str(r[c]), "")
+            style = pad + (f" background-color: {bg};" if bg else "") + (" white-space: nowrap;" if bg else "")
+            cells.append(f'<td style="{style}">{html.escape(v)}</td>')
+        body.append(f'<tr class="noted-row">{"".join(cells)}</tr>')
+        parts = [(rename.get(c, header(c)), str(r[c]).strip()) for c in notes]
+        text = " \u00b7 ".join(f"{k}: {v}" for k, v in parts if v and v != DASH)
+        if text:
+            if len(text) > collapse_at:
+                cut = text.rfind(" ", 0, 90)
+                content = (f"<details><summary>{html.escape(text[:cut if cut > 0 else 90])} \u2026</summary>"
+                           f"{html.escape(text)}</details>")
+            else:
+                content = html.escape(text)
+            body.append(f'<tr class="noted-note"><td colspan="{len(columns)}" style="{pad} font-size: 0.85em; '
+                        f'color: #555; border-bottom: 1px solid #ccc;">{content}</td></tr>')
+    return NotedTable(f'<table class="noted-table" style="border-collapse: collapse;"><thead><tr>{head}</tr>'
+                      f'</thead><tbody>{"".join(body)}</tbody></table>')

@@ -49,3 +49,24 @@ def test_formats_escaping_and_split():
     assert len(parts) == 3 and all(p.data.columns[0] == "c0" for p in parts)
     with pytest.raises(ValueError, match="columns must be columns of the frame"):
         table(wide, columns=["nope"])
+
+
+def test_a_noted_table_puts_long_texts_below_each_row():
+    from driveline.tables import CELL_PADDING, noted_table
+
+    df = pd.DataFrame({"statement": ["short", "long"], "status": ["reproduced", "differs"],
+                       "note": ["a few words", "word " * 60]})
+    html = noted_table(df, ["statement", "status"], notes=["note"], colours={"status": {"differs": "#f00"}}).to_html()
+    assert html.count('<tr class="noted-row">') == 2 and html.count('<tr class="noted-note">') == 2
+    assert html.count("<th ") == 2  # the note is no column
+    assert 'colspan="2"' in html and "background-color: #f00" in html and CELL_PADDING in html
+    assert html.count("<details>") == 1  # only the long note is collapsed
+    with pytest.raises(ValueError, match="columns and notes must be columns of the frame"):
+        noted_table(df, ["statement", "nothing"], notes=[])
+
+
+def test_every_cell_of_a_table_is_padded():
+    from driveline.tables import CELL_PADDING
+
+    html = table(pd.DataFrame({"scope": ["beyond the paper"], "status": ["confirmed"]})).to_html()
+    assert f"padding: {CELL_PADDING}" in html

@@ -22,7 +22,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
 
-from ..tables import table
+from ..tables import noted_table
 
 __all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "LEGEND_PLACES", "use_book_style", "fit_page",
            "for_the_page", "show_claims", "sweep_lines", "band_lines", "legend", "place_legends"]
@@ -179,12 +179,28 @@ def for_the_page(fn):
     return wrapper
 
 def show_claims(claims: pd.DataFrame):
-    """The "paper vs this book" table, with the status coloured."""
+    """The "paper vs this book" table: where, statement, paper, ours and the status (coloured) as columns,
+    the tolerance and the note in a row of their own below each claim (collapsed when long).
+
+    Parameters
+    ----------
+    claims : DataFrame
+        A study's claims (:attr:`driveline.studies.Study.claims`): columns
+        ``where``, ``statement``, ``paper``, ``ours``, ``tolerance``,
+        ``status`` and ``note``.
+
+    Returns
+    -------
+    driveline.tables.NotedTable
+        An object a notebook shows as an HTML table.
+    """
     colours = {"reproduced": "#d4edda", "differs": "#f8d7da", "not reproducible": "#fff3cd",
                "confirmed": "#d4edda", "refuted": "#f8d7da"}
-    cols = ["where", "statement", "paper", "ours", "tolerance", "status", "note"]
-    t = claims[cols].astype(str).replace({"nan": "", "None": ""})
-    return table(t, colours={"status": colours}, max_columns=len(cols))
+    t = claims.reindex(columns=["where", "statement", "paper", "ours", "tolerance", "status", "note"])
+    t = t.astype(str).replace({"nan": "", "None": ""})
+    return noted_table(t, ["where", "statement", "paper", "ours", "status"], notes=["tolerance", "note"],
+                       colours={"status": colours})
+
 
 def sweep_lines(ax, df: pd.DataFrame, col: str, color, ls, label=None, scale=MM) -> None:
     """One sweep column against omega_bar; unstable stretches thin and dotted, gaps left open."""
