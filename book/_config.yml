@@ -27,8 +27,26 @@ launch_buttons:
 sphinx:
   # MathJax served by the site itself (a pinned package bundling MathJax 3.2.2), so formulas
   # render without a network
-  extra_extensions: [sphinx-mathjax-offline]
+  # the book's own extension (book/_ext/driveline_book.py): each chapter's results files served and
+  # linked, the API reference's driveline-module directive
+  local_extensions:
+    driveline_book: _ext
+  extra_extensions: [sphinx-mathjax-offline, sphinx.ext.autodoc, numpydoc]
   config:
+    # the API reference: autodoc reads the docstrings (numpydoc style) of the package as it is imported
+    autodoc_member_order: bysource
+    autodoc_typehints: signature
+    numpydoc_show_class_members: false
+    numpydoc_class_members_toctree: false
+    numpydoc_xref_param_type: false
+    # the offline build has no inventories of other projects (no intersphinx: no network), so the
+    # types of numpy, pandas, matplotlib and the standard library in signatures cannot be linked
+    nitpick_ignore_regex:
+      - [py:class, "(numpy|pandas|matplotlib|scipy|pathlib|concurrent|collections|numbers|enum|typing)(\\..*)?"]
+      - [py:class, "(np|pd|npt)\\..*"]
+      # private helpers named in signatures: an HTML fragment, the exact solver's internal state
+      - [py:class, "driveline\\.report\\._HTML"]
+      - [py:class, "driveline\\.exact\\._Exact"]
     nb_execution_raise_on_error: true
     nb_execution_show_tb: true
     nb_merge_streams: true

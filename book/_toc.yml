@@ -40,6 +40,12 @@ parts:
       - file: effect_of_smoothing
       - file: system_files
       - file: rattle_maps
+  - caption: API reference
+    chapters:
+      - file: api_core
+      - file: api_solvers
+      - file: api_studies
+      - file: api_book
   - caption: About this companion
     chapters:
       - file: design

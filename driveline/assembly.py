@@ -382,7 +382,7 @@ class AssembledSystem(System):
     assembly : Assembly
     M, C, K : ndarray, shape (ndof, ndof)
         Reduced mass, damping and stiffness; the coordinates are the
-        deflections of the components named in :attr:`dof_names`.
+        deflections of the components named in ``dof_names``.
     A : ndarray, shape (n_inertias, ndof)
         The absolute coordinates from the reduced ones, up to a rigid motion
         (``x = A y + N q``).

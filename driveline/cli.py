@@ -1,5 +1,7 @@
 """``python -m driveline``: list, run, book, check.
 
+The commands::
+
   list         every figure and table: notebook, library entry point, results, tests
                (--markdown: the README's table)
   run NAME     execute one chapter notebook; it writes its results to data/results/
@@ -173,7 +175,7 @@ def _escape(text: str) -> str:
 def run_folder(name: str, values: dict[str, object]) -> Path:
     """Where a run with other parameters writes: ``data/runs/<name>_<k>=<v>...``.
 
-    Each value is its ``repr`` escaped (:func:`_escape`): ``half_width=-1``
+    Each value is its ``repr`` escaped (a private helper): ``half_width=-1``
     and ``half_width=1`` write to different folders, as do any two different
     values. A name longer than a file system allows (255 bytes) keeps its
     first 200 characters and a hash of the whole.

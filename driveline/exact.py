@@ -490,7 +490,7 @@ class ExactResult(response.PeriodicResult):
     multipliers : ndarray or None
         Eigenvalues of the monodromy matrix (None unless converged).
     stable : bool or None
-        The criterion of :mod:`driveline._stability`.
+        The criterion of ``driveline._stability``.
     grazing : bool
         An event with a relative velocity below 1e-6 of the clearance per
         radian of the excitation, or an extremum of a deflection within 1e-9

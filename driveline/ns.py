@@ -3,7 +3,7 @@
 The reduced equations ``M x'' + C x' + K x + f_nl(x) = f(t)`` are integrated
 with the classical fourth-order Runge-Kutta scheme at a fixed step, compiled
 by numba; the nonlinear force is the sum over the system's nonlinear
-elements, each evaluated by its compiled kernel of :mod:`driveline._kernels`
+elements, each evaluated by its compiled kernel of ``driveline._kernels``
 (the same code the harmonic balance evaluates). The
 step is a fixed fraction of the period of the stiffest mode (the 4.2 kHz
 contact mode of the unloaded gear), ``points_per_mode`` steps per period of
@@ -363,7 +363,7 @@ class NSResult(response.PeriodicResult):
     multipliers : ndarray or None
         Eigenvalues of the discrete monodromy matrix (shooting only).
     stable : bool or None
-        The criterion of :mod:`driveline._stability` on the multipliers.
+        The criterion of ``driveline._stability`` on the multipliers.
     elapsed : float
         Wall time [s].
     settings : dict
@@ -395,7 +395,7 @@ class NSResult(response.PeriodicResult):
 
     @property
     def poincare_residual(self) -> float:
-        """The Poincare residual (:attr:`residual`)."""
+        """The Poincare residual (``residual``)."""
         return self.residual
 
     @property

@@ -26,7 +26,7 @@ __all__ = ["paper_assembly", "Driveline"]
 
 
 def paper_assembly(params: DrivelineParams, backlash: SmoothingModel) -> Assembly:
-    """The driveline of Eq. (1) as an :class:`Assembly`: four inertias, the clutch damper and the
+    """The driveline of Eq. (1) as an :class:`~driveline.assembly.Assembly`: four inertias, the clutch damper and the
     drive shaft, the unloaded gear pair, three drags and the engine torque (Tables 1-2, Eq. 2).
 
     The reduced coordinates are named as the paper's: ``delta1`` (the clutch

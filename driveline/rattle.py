@@ -127,7 +127,7 @@ def rattle_index(solution: Any, element: int | None = None) -> float:
 
 def point_row(solution: Any, element: int | None = None) -> dict[str, Any]:
     """One map point on a clearance element (default the system's first backlash): the regime,
-    impacts per period, the peak |force|, the rattle index, the largest approach velocity
+    impacts per period, the peak ``|force|``, the rattle index, the largest approach velocity
     (regime ``"failed"`` and NaN figures without a steady state)."""
     system = solution.system
     i = system.regime_element if element is None else element
@@ -661,7 +661,7 @@ def rattle_map(assembly: Assembly, omega_bar: str | Sequence[float] | None = Non
     -------
     MapResult
         Points that failed also after the retry (:data:`RETRY`) have regime
-        ``"failed"``; :attr:`MapResult.success` says whether there are any.
+        ``"failed"``; ``MapResult.success`` says whether there are any.
 
     Raises
     ------

@@ -237,7 +237,7 @@ def harmonics_of_samples(x: ArrayLike, n_harmonics: int) -> tuple[NDArray, NDArr
     Returns
     -------
     amplitude, phase : ndarray, shape (n_harmonics + 1,)
-        Index 0 is the mean (amplitude |a_0|, phase 0 or pi by its sign).
+        Index 0 is the mean (amplitude ``|a_0|``, phase 0 or pi by its sign).
     """
     x = np.asarray(x, dtype=float)
     n = x.size
@@ -341,7 +341,7 @@ class PeriodicResult:
     Jacobian or monodromy evaluations), ``residual`` (the solver's own
     convergence measure), ``multipliers`` (the Floquet multipliers, or None
     when not computed), ``stable`` (the one criterion of
-    :mod:`driveline._stability`, or None), ``elapsed`` [s] and ``settings``
+    ``driveline._stability``, or None), ``elapsed`` [s] and ``settings``
     (the solver's settings). This base gives them the frequency, the period,
     the statistics, the table row and the time history, once.
     """
@@ -379,7 +379,7 @@ class PeriodicResult:
 
     @property
     def floquet_multipliers(self) -> NDArray[np.complex128] | None:
-        """Deprecated name of :attr:`multipliers` (removed in 0.4)."""
+        """Deprecated name of ``multipliers`` (removed in 0.4)."""
         import warnings
 
         warnings.warn("floquet_multipliers is deprecated; use multipliers", DeprecationWarning, stacklevel=2)
@@ -477,7 +477,7 @@ class PointSweep:
                 for p in self.points if not p.success]
 
     def extra_columns(self, points: list) -> dict[str, Any]:
-        """Solver-specific columns of :meth:`to_frame` (none here)."""
+        """Solver-specific columns of :meth:`~driveline.response.PointSweep.to_frame` (none here)."""
         return {}
 
     def to_frame(self) -> pd.DataFrame:

@@ -90,7 +90,7 @@ class ForceLaw(ABC):
     """A nonlinear force law: an element of stiffness k exerts ``k g(w)`` at deflection w.
 
     ``g`` and its exact derivative are evaluated by a compiled kernel
-    (:mod:`driveline._kernels`): subclasses say which (:attr:`kernel`), and the
+    (``driveline._kernels``): subclasses say which (:attr:`kernel`), and the
     same kernel serves the vectorised evaluation here, the harmonic balance and
     the time integrator's stepping loop.
 
@@ -99,7 +99,7 @@ class ForceLaw(ABC):
     key : str
         Short identifier used in result tables (``"I"``, ``"II"``, ``"III"``,
         ``"exact"``, ``"cubic"``); tables and studies select on it, never on
-        :attr:`label`.
+        ``label``.
     label : str
         Name for figures and tables.
     """

@@ -10,7 +10,7 @@ with constant matrices ``M``, ``C``, ``K``, the excitation harmonics
 ``omega = omega_bar * omega_ref``, and the nonlinear force as a tuple of
 :class:`NonlinearElement`: element e has a deflection ``w_e = d_e . x`` (a
 fixed combination of the coordinates), a stiffness ``k_e`` and a force law
-``g_e`` (a compiled kernel of :mod:`driveline._kernels`), and contributes
+``g_e`` (a compiled kernel of ``driveline._kernels``), and contributes
 
     f_nl(x) += d_e k_e g_e(d_e . x),    d f_nl / d x += k_e g_e'(w_e) d_e d_e^T.
 
@@ -246,7 +246,7 @@ class System:
 
     A subclass sets ``M``, ``C``, ``K``, ``excitation``, ``omega_ref``,
     ``dof_names``, ``dof_units`` and ``elements`` and calls
-    :meth:`_finish`, which checks them. It may override :attr:`outputs`,
+    ``_finish``, which checks them. It may override :attr:`outputs`,
     :attr:`x_scale` and :attr:`x_ref`.
     """
 

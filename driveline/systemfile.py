@@ -252,7 +252,7 @@ def _checked(t: _Table, fn, *args):
 
 
 def load_assembly(path: str | Path) -> Assembly:
-    """Read a system file (TOML, format in the module docstring) into an :class:`Assembly`.
+    """Read a system file (TOML, format in the module docstring) into an :class:`~driveline.assembly.Assembly`.
 
     Raises
     ------
@@ -459,5 +459,5 @@ def _built(a: Assembly, file: str) -> AssembledSystem:
 
 
 def load_system(path: str | Path) -> AssembledSystem:
-    """The system of a file (:func:`load_assembly`, then :meth:`Assembly.build`)."""
+    """The system of a file (:func:`load_assembly`, then :meth:`Assembly.build() <driveline.assembly.Assembly.build>`)."""
     return _built(load_assembly(path), str(path))

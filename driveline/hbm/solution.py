@@ -63,7 +63,7 @@ class HBMResult(response.PeriodicResult):
     multipliers : ndarray or None
         The Floquet multipliers ``exp(exponents * period)``.
     stable : bool or None
-        The criterion of :mod:`driveline._stability` (None if not evaluated; a
+        The criterion of ``driveline._stability`` (None if not evaluated; a
         sweep's adaptive stability gives a point between two evaluated ones
         with the same verdict that verdict, without exponents).
     elapsed : float
@@ -106,7 +106,7 @@ class HBMResult(response.PeriodicResult):
 
     @property
     def floquet_exponents(self) -> NDArray[np.complex128] | None:
-        """Deprecated name of :attr:`exponents` (removed in 0.4)."""
+        """Deprecated name of ``exponents`` (removed in 0.4)."""
         import warnings
 
         warnings.warn("floquet_exponents is deprecated; use exponents (or multipliers)", DeprecationWarning,
@@ -165,7 +165,7 @@ class HBMResult(response.PeriodicResult):
 
         For the driveline: ``delta1`` [rad], ``delta2`` [m], ``delta3`` [rad],
         ``F_gu`` [N]. The extremes of the samples differ from the true ones by
-        less than 1e-6 relative for 4096 points; :meth:`stats` refines them.
+        less than 1e-6 relative for 4096 points; :meth:`~driveline.response.PeriodicResult.stats` refines them.
         """
         return super().time_history(n_points)
 
@@ -256,7 +256,7 @@ def solve(
     nu : int
         Sub-harmonic index (>= 1).
     n_time : int, optional
-        AFT samples per period (power of two >= 2N+1); default :func:`default_n_time`.
+        AFT samples per period (power of two >= 2N+1); default :func:`~driveline.hbm.discretisation.default_n_time`.
     guess : ndarray or HBMResult, optional
         Initial coefficients (shape (ndof, 2N+1) or flat). Without one, Newton
         starts from the linearised solution and, if that fails and

@@ -5,7 +5,7 @@
 continuation (:mod:`driveline.continuation`: folds passed) or by natural
 stepping (fixed steps, each point from the previous one); it returns an
 :class:`HBMSweep`, whose branch can be solved at any frequency on every sheet
-(:meth:`HBMSweep.at`) and whose folds can be located (:func:`locate_folds`).
+(:meth:`~driveline.hbm.sweeps.HBMSweep.at`) and whose folds can be located (:func:`locate_folds`).
 Every setting of a sweep is one frozen :class:`SweepSettings`.
 """
 
@@ -40,7 +40,7 @@ SWEEP_STATUS = {
     SweepStatus.STOPPED: "stopped at the first point that did not converge (stop_on_failure)",
 }
 
-#: the factors on :func:`default_n_time` that a sweep with ``n_time=None`` tries in turn
+#: the factors on :func:`~driveline.hbm.discretisation.default_n_time` that a sweep with ``n_time=None`` tries in turn
 AUTO_N_TIME = (1, 2, 4)
 
 #: continuation status -> sweep status
@@ -191,7 +191,7 @@ def sweep(
     harmonics, nu
         As in :func:`~driveline.hbm.solve`.
     n_time : int, optional
-        AFT samples per period. Default: :func:`default_n_time`, doubled and
+        AFT samples per period. Default: :func:`~driveline.hbm.discretisation.default_n_time`, doubled and
         the sweep repeated (up to four times the default, see
         :data:`AUTO_N_TIME`) when the path does not reach the end of the
         range; ``settings["n_time_tried"]`` lists each attempt's samples and
@@ -210,7 +210,7 @@ def sweep(
     stability : bool or {"auto", "adaptive", "every"}
         Hill stability of every point. ``"adaptive"``: the exponents are
         evaluated wherever the stability could change (see
-        :func:`stability_along`; every change is located at the branch's
+        :func:`~driveline.hbm.stability_along`; every change is located at the branch's
         resolution). ``"every"``: at every point. ``True`` (default) is
         ``"auto"``: adaptive, unless a backlash law switches over less than
         1/1000 of its clearance (Models I and II at the paper's sigma_g, the

@@ -19,7 +19,7 @@ module                      drawings (each named as the study it draws)
 Plotting never computes and reads nothing: a drawing takes a study (or a
 table) and draws it. The registry (:data:`driveline.studies.REGISTRY`) names
 each chapter's drawings beside its study; :func:`drawing` resolves such a
-name. The style and the page fitting are in :mod:`driveline.plotting._style`.
+name. The style and the page fitting are in ``driveline.plotting._style``.
 """
 
 from __future__ import annotations

@@ -185,7 +185,7 @@ def show_claims(claims: pd.DataFrame):
     Parameters
     ----------
     claims : DataFrame
-        A study's claims (:attr:`driveline.studies.Study.claims`): columns
+        A study's claims (``driveline.studies.Study.claims``): columns
         ``where``, ``statement``, ``paper``, ``ours``, ``tolerance``,
         ``status`` and ``note``.
 

@@ -1,19 +1,19 @@
 """The paper's figures and tables as functions that return tables, one module per book part.
 
-==================  ======================================================
-module              chapters
-==================  ======================================================
-``model``           the model and its readings; Fig. 2b
-``smoothing``       Figs 3-6: the smoothing functions
-``hbm_sweeps``      Figs 7 and 13: harmonic balance sweeps
-``hbm_vs_ns``       Figs 8-12 and the NS accuracy: HBM against NS
-``feasibility_study`` Tables 3 and 4, Fig. 14: when the HBM converges, under which procedure
-``mechanism``       why it fails: folds, grazing events, failures matched to them
-``effect``          beyond the paper: the backlash solved exactly, and what each smoothing costs
-``maps``            beyond the paper: rattle maps of the paper's driveline and of one from a file
-==================  ======================================================
+=====================  ======================================================
+module                 chapters
+=====================  ======================================================
+``model``              the model and its readings; Fig. 2b
+``smoothing``          Figs 3-6: the smoothing functions
+``hbm_sweeps``         Figs 7 and 13: harmonic balance sweeps
+``hbm_vs_ns``          Figs 8-12 and the NS accuracy: HBM against NS
+``feasibility_study``  Tables 3 and 4, Fig. 14: when the HBM converges, under which procedure
+``mechanism``          why it fails: folds, grazing events, failures matched to them
+``effect``             beyond the paper: the backlash solved exactly, and what each smoothing costs
+``maps``               beyond the paper: rattle maps of the paper's driveline and of one from a file
+=====================  ======================================================
 
-Each study returns a :class:`Study`: named DataFrames (the numbers behind
+Each study returns a :class:`~driveline.studies.Study`: named DataFrames (the numbers behind
 the figure), a "paper vs this book" claims table, and the settings it used.
 The notebooks call one study, :meth:`Study.write` its numbers to
 ``data/results/``, and hand it to :mod:`driveline.plotting`. The tests call

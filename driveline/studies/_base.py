@@ -1,10 +1,10 @@
-"""What every study shares: the :class:`Study` result, and branches compared as curves.
+"""What every study shares: the :class:`~driveline.studies.Study` result, and branches compared as curves.
 
 A study returns tables (the numbers behind a figure), its "paper vs this book"
 verdicts and the settings it used. Studies compare branches, which fold and
 restart, only in the ways of this module:
 
-* :func:`branch_values` gives, at each frequency of a grid, the value of a
+* :func:`~driveline.studies.branch_values` gives, at each frequency of a grid, the value of a
   column on *every* sheet of a branch: an HBM branch is solved there
   (:meth:`driveline.hbm.HBMSweep.at`), never interpolated, and a sweep on a
   fixed grid gives its converged point;
@@ -138,7 +138,7 @@ def branch_values(source: Any, grid: Sequence[float], cols: Iterable[str]) -> di
     Parameters
     ----------
     source : HBMSweep or NSSweep or DataFrame
-        An HBM branch (solved at each frequency, :meth:`HBMSweep.at`), or a
+        An HBM branch (solved at each frequency, :meth:`~driveline.hbm.sweeps.HBMSweep.at`), or a
         sweep on a fixed grid (its converged points at exactly those
         frequencies; a sweep table works too).
     grid : sequence of float
@@ -194,7 +194,7 @@ class BranchGap:
 
 
 def branch_gap(a: list[np.ndarray], b: list[np.ndarray], grid: Sequence[float]) -> BranchGap:
-    """Compare two branches given by :func:`branch_values` (one column) on the same grid."""
+    """Compare two branches given by :func:`~driveline.studies.branch_values` (one column) on the same grid."""
     worst, where, used = -np.inf, np.nan, []
     profile = np.full(len(grid), np.nan)
     for i, (w, va, vb) in enumerate(zip(grid, a, b)):

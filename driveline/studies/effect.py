@@ -297,7 +297,7 @@ def smoothing_effect(params: DrivelineParams | None = None, settings: tuple = SE
 
     Errors: the largest difference over omega_bar (each branch solved at the
     101 frequencies, sheet by sheet) of the extremes of delta1 (relative to
-    delta1's range), delta2 (to b/2) and F_gu (to the largest exact |F|),
+    delta1's range), delta2 (to b/2) and F_gu (to the largest exact ``|F|``),
     ``err_peaks`` the largest of the delta2 and F ones, and the largest
     relative error of the four impact-band edges (NaN where the sweep does
     not cross each level as often as the exact one: an edge lost in a

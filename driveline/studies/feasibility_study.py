@@ -217,7 +217,7 @@ def procedure_map(params: DrivelineParams | None = None, harmonics: tuple[int, .
     """Table 3 under every procedure of the grid: one row per procedure, model variant and N.
 
     Models I and II are also run at the smaller ``sigmas`` under the
-    procedures of :data:`SIGMA_PROCEDURES` (the paper: "with any values of
+    procedures of ``SIGMA_PROCEDURES`` (the paper: "with any values of
     sigma_g").
 
     Columns: the procedure (``family``, ``procedure``, ``method``, ``step``,

@@ -17,7 +17,7 @@ __all__ = ["fig07_model_sweeps", "fig13_eps2_effect", "contact_loss_eps2", "comp
 
 
 def comparison_grid(omega_bar: tuple[float, float], step: float = 0.005) -> np.ndarray:
-    """The frequencies at which branches are compared (solved there, see :func:`branch_values`)."""
+    """The frequencies at which branches are compared (solved there, see :func:`~driveline.studies.branch_values`)."""
     n = int(round((omega_bar[1] - omega_bar[0]) / step))
     return np.round(np.linspace(omega_bar[0], omega_bar[1], n + 1), 12)
 

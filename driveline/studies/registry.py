@@ -35,7 +35,7 @@ class Chapter:
     notebook : str
         File stem in ``book/``.
     study : callable
-        The library function that computes it (returns a :class:`Study`).
+        The library function that computes it (returns a :class:`~driveline.studies.Study`).
     results : tuple of str
         The keys of the frames it writes (``data/results/<name>_<key>.csv``;
         ``claims`` is always written too).
