@@ -66,7 +66,17 @@ __all__ = ["Inertia", "Shaft", "Mesh", "Contact", "Clearance", "Drag", "Load", "
 @dataclass(frozen=True)
 class Inertia:
     """One coordinate: a rotating inertia [kg m^2] (angle in rad) or, with
-    ``translational=True``, a mass [kg] (displacement in m)."""
+    ``translational=True``, a mass [kg] (displacement in m).
+
+    Parameters
+    ----------
+    name : str
+        The coordinate's name.
+    value : float
+        The inertia [kg m^2], or the mass [kg] when translational.
+    translational : bool, optional
+        A mass on a displacement (m) instead of an inertia on an angle (rad); default ``False``.
+    """
 
     name: str
     value: float
@@ -87,7 +97,19 @@ class Inertia:
 @dataclass(frozen=True)
 class Shaft:
     """Stiffness [N m/rad or N/m] and damping [N m s/rad or N s/m] on ``x_a - x_b``
-    (``between = (a, None)``: on ``x_a``, to ground)."""
+    (``between = (a, None)``: on ``x_a``, to ground).
+
+    Parameters
+    ----------
+    name : str
+        The shaft's name.
+    between : tuple[str, str or None]
+        The two coordinates ``(a, b)``; ``(a, None)``: between ``a`` and the ground.
+    stiffness : float
+        Stiffness [N m/rad or N/m].
+    damping : float, optional
+        Damping [N m s/rad or N s/m]; default ``0.0``.
+    """
 
     name: str
     between: tuple[str, str | None]
@@ -105,7 +127,25 @@ class Shaft:
 @dataclass(frozen=True)
 class Mesh:
     """A gear pair: ``rho = radii[0] x_a + radii[1] x_b`` [m], force ``stiffness * backlash(rho)`` [N],
-    damping [N s/m] on rho; ``force_name`` names the force output (default ``F_<name>``)."""
+    damping [N s/m] on rho; ``force_name`` names the force output (default ``F_<name>``).
+
+    Parameters
+    ----------
+    name : str
+        The gear pair's name.
+    gears : tuple[str, str]
+        The two gears' coordinates.
+    radii : tuple[float, float]
+        Their base radii [m], signed: ``rho = radii[0] x_a + radii[1] x_b``.
+    stiffness : float
+        The mesh stiffness [N/m].
+    backlash : SmoothingModel
+        The backlash law of the gear pair.
+    damping : float, optional
+        The mesh damping [N s/m] on rho; default ``0.0``.
+    force_name : str or None, optional
+        Name of the force output (default ``F_<name>``).
+    """
 
     name: str
     gears: tuple[str, str]
@@ -127,7 +167,21 @@ class Mesh:
 
 @dataclass(frozen=True)
 class Contact:
-    """A spring [N m/rad or N/m] that acts only past a gap on one side of ``x_a - x_b`` (or ``x_a``)."""
+    """A spring [N m/rad or N/m] that acts only past a gap on one side of ``x_a - x_b`` (or ``x_a``).
+
+    Parameters
+    ----------
+    name : str
+        The component's name.
+    between : tuple[str, str or None]
+        The two coordinates ``(a, b)``; ``(a, None)``: between ``a`` and the ground.
+    stiffness : float
+        Stiffness [N m/rad or N/m].
+    law : OneSidedContact
+        The one-sided contact law (:class:`~driveline.smoothing.OneSidedContact`).
+    force_name : str or None, optional
+        Name of the force output (default ``F_<name>``).
+    """
 
     name: str
     between: tuple[str, str | None]
@@ -143,7 +197,21 @@ class Contact:
 
 @dataclass(frozen=True)
 class Clearance:
-    """A symmetric clearance (a backlash law) of stiffness [N m/rad or N/m] on ``x_a - x_b`` (or ``x_a``)."""
+    """A symmetric clearance (a backlash law) of stiffness [N m/rad or N/m] on ``x_a - x_b`` (or ``x_a``).
+
+    Parameters
+    ----------
+    name : str
+        The component's name (its deflection output is named after it).
+    between : tuple[str, str or None]
+        The two coordinates ``(a, b)``; ``(a, None)``: between ``a`` and the ground.
+    stiffness : float
+        Stiffness [N m/rad or N/m].
+    law : SmoothingModel
+        The backlash law (a smoothing model or the exact backlash).
+    force_name : str or None, optional
+        Name of the force output (default ``F_<name>``).
+    """
 
     name: str
     between: tuple[str, str | None]
@@ -161,7 +229,15 @@ class Clearance:
 @dataclass(frozen=True)
 class Drag:
     """A constant torque [N m] (or force [N]) resisting the positive sense of a coordinate: the
-    generalised force is ``-torque`` (a negative value pushes the coordinate forward)."""
+    generalised force is ``-torque`` (a negative value pushes the coordinate forward).
+
+    Parameters
+    ----------
+    at : str
+        The coordinate it acts on.
+    torque : float
+        The constant torque [N m] (or force [N]) resisting the coordinate's positive sense.
+    """
 
     at: str
     torque: float
@@ -172,7 +248,17 @@ class Drag:
 
 @dataclass(frozen=True)
 class Load:
-    """The excitation on one coordinate: ``mean + sum_k Re(orders[k] exp(i k omega t))`` [N m or N]."""
+    """The excitation on one coordinate: ``mean + sum_k Re(orders[k] exp(i k omega t))`` [N m or N].
+
+    Parameters
+    ----------
+    at : str
+        The coordinate it acts on.
+    mean : float, optional
+        The mean torque [N m] (or force [N]); default ``0.0``.
+    orders : Mapping[int, complex], optional
+        Complex amplitude of each engine order k of the fluctuation [N m or N]; default ``<factory>``.
+    """
 
     at: str
     mean: float = 0.0
@@ -376,6 +462,11 @@ _RANK_RTOL = 1e-10
 
 class AssembledSystem(System):
     """The reduced equations of an :class:`Assembly` (see the module docstring).
+
+    Parameters
+    ----------
+    assembly : Assembly
+        The assembly to reduce (see the module docstring).
 
     Attributes
     ----------

@@ -34,16 +34,35 @@ PACKAGE = Path(__file__).resolve().parent
 
 
 def enabled() -> bool:
-    """False when ``DRIVELINE_CACHE`` is set to 0 (or "no", "off", "false")."""
+    """False when ``DRIVELINE_CACHE`` is set to 0 (or "no", "off", "false").
+
+    Returns
+    -------
+    bool
+        False when ``DRIVELINE_CACHE`` is set to 0 (or "no", "off", "false").
+    """
     return os.environ.get("DRIVELINE_CACHE", "1").lower() not in ("0", "no", "off", "false")
 
 
 def cache_dir() -> Path:
+    """The cache's folder: ``.cache/studies/`` of the repository, or ``$DRIVELINE_CACHE_DIR``.
+
+    Returns
+    -------
+    Path
+        The folder (not created here).
+    """
     return Path(os.environ.get("DRIVELINE_CACHE_DIR", REPO_ROOT / ".cache" / "studies"))
 
 
 def source_hash() -> str:
-    """Hash of the library's source (every module, subpackages included) and of the paper's data files."""
+    """Hash of the library's source (every module, subpackages included) and of the paper's data files.
+
+    Returns
+    -------
+    str
+        Hash of the library's source (every module, subpackages included) and of the paper's data files.
+    """
     h = hashlib.sha256()
     files = sorted(PACKAGE.rglob("*.py")) + sorted((DATA_DIR / "paper").glob("*.toml"))
     for f in files:
@@ -60,6 +79,22 @@ def source_hash() -> str:
 
 
 def key_for(name: str, args: tuple, kwargs: dict) -> str:
+    """The key of a study's result: its name, arguments, the library's source and the versions.
+
+    Parameters
+    ----------
+    name : str
+        The study's name.
+    args : tuple
+        Its positional arguments.
+    kwargs : dict
+        Its keyword arguments (defaults applied).
+
+    Returns
+    -------
+    str
+        32 hexadecimal digits of a SHA-256.
+    """
     h = hashlib.sha256()
     h.update(name.encode())
     h.update(repr(args).encode())
@@ -95,7 +130,18 @@ def _store(path: Path, key: str, value: Any) -> None:
 
 
 def cached(fn: Callable) -> Callable:
-    """Decorator: serve ``fn(*args, **kwargs)`` from the cache when the key matches."""
+    """Decorator: serve ``fn(*args, **kwargs)`` from the cache when the key matches.
+
+    Parameters
+    ----------
+    fn : Callable
+        A study function (its arguments must have a stable ``repr``).
+
+    Returns
+    -------
+    Callable
+        The function, served from the cache when its key matches.
+    """
 
     sig = inspect.signature(fn)
 

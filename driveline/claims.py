@@ -84,7 +84,18 @@ class Claim:
 
 
 def load_claims(path: str | Path | None = None) -> dict[str, Claim]:
-    """All claims of ``data/paper/claims.toml`` by id."""
+    """All claims of ``data/paper/claims.toml`` by id.
+
+    Parameters
+    ----------
+    path : str or Path or None, optional
+        The claims file (default ``data/paper/claims.toml``).
+
+    Returns
+    -------
+    dict[str, Claim]
+        All claims of ``data/paper/claims.toml`` by id.
+    """
     path = Path(path) if path is not None else paper_data_path("claims.toml")
     with open(path, "rb") as fh:
         raw = tomllib.load(fh)
@@ -101,7 +112,20 @@ def load_claims(path: str | Path | None = None) -> dict[str, Claim]:
 
 
 def threshold(claim_id: str, claims: dict[str, Claim] | None = None) -> float:
-    """The threshold of a qualitative claim (raises if the claim has none)."""
+    """The threshold of a qualitative claim (raises if the claim has none).
+
+    Parameters
+    ----------
+    claim_id : str
+        The claim's id in ``claims.toml``.
+    claims : dict[str, Claim] or None, optional
+        The claims (default :func:`~driveline.claims.load_claims`).
+
+    Returns
+    -------
+    float
+        The threshold of a qualitative claim (raises if the claim has none).
+    """
     claims = claims if claims is not None else load_claims()
     if claim_id not in claims:
         raise ValueError(f"claim_id must be one of {sorted(claims)}, got {claim_id!r}")
@@ -112,7 +136,18 @@ def threshold(claim_id: str, claims: dict[str, Claim] | None = None) -> float:
 
 
 def load_paper_tables(path: str | Path | None = None) -> dict[str, Any]:
-    """The paper's tables and timings (``data/paper/tables.toml``) as a dict."""
+    """The paper's tables and timings (``data/paper/tables.toml``) as a dict.
+
+    Parameters
+    ----------
+    path : str or Path or None, optional
+        The tables file (default ``data/paper/tables.toml``).
+
+    Returns
+    -------
+    dict[str, Any]
+        The paper's tables and timings (``data/paper/tables.toml``) as a dict.
+    """
     path = Path(path) if path is not None else paper_data_path("tables.toml")
     with open(path, "rb") as fh:
         return tomllib.load(fh)
@@ -198,5 +233,16 @@ def verdict(
 
 
 def claims_frame(rows: list[dict[str, str]]) -> pd.DataFrame:
-    """Verdict rows as a DataFrame with the standard columns."""
+    """Verdict rows as a DataFrame with the standard columns.
+
+    Parameters
+    ----------
+    rows : list[dict[str, str]]
+        Verdict rows (:func:`~driveline.claims.verdict`).
+
+    Returns
+    -------
+    DataFrame
+        Verdict rows as a DataFrame with the standard columns.
+    """
     return pd.DataFrame(rows, columns=COLUMNS)

@@ -66,7 +66,18 @@ RUNS = DATA_DIR / "runs"
 
 
 def parameters_cell(nb) -> tuple[int, dict[str, object]]:
-    """The index of a notebook's cell tagged ``parameters`` and the values it assigns."""
+    """The index of a notebook's cell tagged ``parameters`` and the values it assigns.
+
+    Parameters
+    ----------
+    nb
+        The notebook (nbformat).
+
+    Returns
+    -------
+    tuple[int, dict[str, object]]
+        The index of a notebook's cell tagged ``parameters`` and the values it assigns.
+    """
     import ast
 
     for i, c in enumerate(nb.cells):
@@ -115,6 +126,13 @@ def check_study_arguments(name: str, values: dict[str, object]) -> None:
     check as an attribute ``validate`` (called with the bound arguments,
     raising ``ValueError``); none does yet, so a value of the right type but
     out of range (``half_width=-1``) is found only when the study runs.
+
+    Parameters
+    ----------
+    name : str
+        The chapter's name (``fig07``).
+    values : dict[str, object]
+        The parameter values given with ``run -p`` (name -> value).
     """
     study = chapter(name).study
     sig = inspect.signature(study)
@@ -138,7 +156,20 @@ def check_study_arguments(name: str, values: dict[str, object]) -> None:
 
 def parse_parameters(name: str, items: list[str]) -> dict[str, object]:
     """``["harmonics=8", ...]`` as values, checked against the chapter's parameters cell and its study's
-    signature (:func:`check_study_arguments`)."""
+    signature (:func:`check_study_arguments`).
+
+    Parameters
+    ----------
+    name : str
+        The chapter's name (``fig07``).
+    items : list[str]
+        The ``NAME=VALUE`` arguments of ``run -p``.
+
+    Returns
+    -------
+    dict[str, object]
+        The values by parameter name.
+    """
     import ast
 
     import nbformat
@@ -179,6 +210,18 @@ def run_folder(name: str, values: dict[str, object]) -> Path:
     and ``half_width=1`` write to different folders, as do any two different
     values. A name longer than a file system allows (255 bytes) keeps its
     first 200 characters and a hash of the whole.
+
+    Parameters
+    ----------
+    name : str
+        The chapter's name (``fig07``).
+    values : dict[str, object]
+        The parameter values given with ``run -p`` (name -> value).
+
+    Returns
+    -------
+    Path
+        Where a run with other parameters writes: ``data/runs/<name>_<k>=<v>...``.
     """
     tag = "_".join(f"{k}={_escape(repr(v))}" for k, v in sorted(values.items()))
     folder = f"{name}_{tag}"
@@ -244,6 +287,18 @@ class _Parser(argparse.ArgumentParser):
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run ``python -m driveline`` with ``argv`` (see the module docstring).
+
+    Parameters
+    ----------
+    argv : list of str or None, optional
+        The command's arguments (default ``sys.argv[1:]``).
+
+    Returns
+    -------
+    int
+        The exit status.
+    """
     ap = _Parser(prog="python -m driveline", description=__doc__.splitlines()[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     ls = sub.add_parser("list", help="every figure and table with its notebook, function, results, tests")

@@ -252,6 +252,11 @@ def pseudo_arclength(
         Called with lam after every accepted point.
     max_halvings : int
         Halvings of the corrector's line search before the step is rejected.
+
+    Returns
+    -------
+    ContinuationPath
+        The path: its points, tangents, steps and how it ended.
     """
     lo, hi = span
     direction = 1.0 if hi > lo else -1.0

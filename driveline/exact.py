@@ -392,6 +392,25 @@ def period_map(system: MechanicalSystem, y0: NDArray, omega_bar: float, t0: floa
                _ex: _Exact | None = None) -> dict[str, Any]:
     """Integrate the exact system over whole excitation periods from (t0, y0), event by event.
 
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system (any :class:`~driveline.system.MechanicalSystem`).
+    y0 : ndarray
+        The state (x, v) at the start.
+    omega_bar : float
+        The excitation frequency over f_N.
+    t0 : float, optional
+        The start time [s]; default ``0.0``.
+    periods : int, optional
+        How many excitation periods; default ``1``.
+    monodromy : bool, optional
+        Also the monodromy matrix (transition and saltation matrices); default ``True``.
+    max_events : int, optional
+        The most events per period before it reports chattering; default ``2000``.
+    _ex : _Exact or None, optional
+        Internal: the prepared regimes of the system (reused across calls).
+
     Returns
     -------
     dict
@@ -729,6 +748,11 @@ def sweep(system: MechanicalSystem, omega_bar: NDArray | list[float], direction:
         Called with omega_bar after each point.
     **kwargs
         Passed to :func:`steady_state`.
+
+    Returns
+    -------
+    ExactSweep
+        The sweep: every point's result and the failures.
     """
     w = response.frequencies(omega_bar)
     if "y0" in kwargs:

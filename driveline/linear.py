@@ -69,7 +69,22 @@ def periodic_response(system, omega_bar: float, harmonics: int, nu: int = 1,
 
 
 def initial_state(system, omega_bar: float, nu: int = 1) -> NDArray[np.float64]:
-    """State ``(x, v)`` at t = 0 of the linearised steady state (every excitation harmonic)."""
+    """State ``(x, v)`` at t = 0 of the linearised steady state (every excitation harmonic).
+
+    Parameters
+    ----------
+    system
+        The system.
+    omega_bar : float
+        The excitation frequency over f_N, or the range swept (from, to).
+    nu : int, optional
+        The subharmonic order (period nu T); default ``1``.
+
+    Returns
+    -------
+    ndarray
+        State ``(x, v)`` at t = 0 of the linearised steady state (every excitation harmonic).
+    """
     N = max(1, system.excitation.max_harmonic * nu)
     Z = periodic_response(system, omega_bar, N, nu)
     k = np.arange(1, N + 1)

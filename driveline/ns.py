@@ -238,7 +238,24 @@ class _Prepared:
 
 def default_steps(system: MechanicalSystem, omega_bar: float, points_per_mode: int = 48,
                   multiple: int = 8) -> int:
-    """Steps per excitation period: ``points_per_mode`` per period of the stiffest mode."""
+    """Steps per excitation period: ``points_per_mode`` per period of the stiffest mode.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system (any :class:`~driveline.system.MechanicalSystem`).
+    omega_bar : float
+        The excitation frequency over f_N, or the range swept (from, to).
+    points_per_mode : int, optional
+        RK4 steps per period of the stiffest (contact) mode; default ``48``.
+    multiple : int, optional
+        The steps are rounded up to a multiple of this; default ``8``.
+
+    Returns
+    -------
+    int
+        Steps per excitation period: ``points_per_mode`` per period of the stiffest mode.
+    """
     prep = system if isinstance(system, _Prepared) else _Prepared(system)
     T = 2 * math.pi / (omega_bar * prep.system.omega_ref)
     n = max(int(math.ceil(T * prep.f_max * points_per_mode)), 64)
@@ -247,7 +264,26 @@ def default_steps(system: MechanicalSystem, omega_bar: float, points_per_mode: i
 
 def integrate(system: MechanicalSystem, y0: NDArray, t_span: tuple[float, float], omega_bar: float,
               steps: int) -> tuple[NDArray, NDArray]:
-    """Plain fixed-step integration (for tests and references): times and states (2n, steps+1)."""
+    """Plain fixed-step integration (for tests and references): times and states (2n, steps+1).
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system (any :class:`~driveline.system.MechanicalSystem`).
+    y0 : ndarray
+        The state (x, v) at the start.
+    t_span : tuple[float, float]
+        The times [s] from and to.
+    omega_bar : float
+        The excitation frequency over f_N, or the range swept (from, to).
+    steps : int
+        The number of RK4 steps.
+
+    Returns
+    -------
+    tuple[ndarray, ndarray]
+        Plain fixed-step integration (for tests and references): times and states (2n, steps+1).
+    """
     prep = _Prepared(system)
     t0, t1 = t_span
     h = (t1 - t0) / steps

@@ -34,6 +34,20 @@ def paper_assembly(params: DrivelineParams, backlash: SmoothingModel) -> Assembl
     (the drive shaft's twist). The unloaded gear's coordinate turns backwards
     (rho = R_iu theta_ie + R_ou theta_ou), so its drag acts in that
     coordinate's positive sense: a drag of ``-T_Du``.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+    backlash : SmoothingModel
+        The law of the unloaded gear pair (a smoothing model or the exact backlash).
+
+    Returns
+    -------
+    Assembly
+        The driveline of Eq. (1) as an :class:`~driveline.assembly.Assembly`: four inertias, the clutch
+        damper and the drive shaft, the unloaded gear pair, three drags and the engine torque (Tables 1-2,
+        Eq. 2).
     """
     p = params
     return Assembly(

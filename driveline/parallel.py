@@ -45,7 +45,13 @@ class SchedulerUnreachable(ConnectionError):
 
 
 def workers() -> int:
-    """Local workers: ``$DRIVELINE_WORKERS`` if set, else the number of cores."""
+    """Local workers: ``$DRIVELINE_WORKERS`` if set, else the number of cores.
+
+    Returns
+    -------
+    int
+        Local workers: ``$DRIVELINE_WORKERS`` if set, else the number of cores.
+    """
     env = os.environ.get("DRIVELINE_WORKERS")
     if env:
         try:

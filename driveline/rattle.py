@@ -89,6 +89,18 @@ def impacts(solution: Any, element: int | None = None) -> pd.DataFrame:
     the clearance (+h from below, -h from above). An exact solution's located
     events are used as they are; otherwise the samples of the period are
     interpolated linearly at each crossing (the period wraps around).
+
+    Parameters
+    ----------
+    solution : Any
+        A periodic solution (a :class:`~driveline.response.PeriodicResult` of any solver).
+    element : int or None, optional
+        The index of the nonlinear element (default the system's first backlash).
+
+    Returns
+    -------
+    DataFrame
+        The impacts of one period on a clearance element: time [s], flank (+1, -1), approach velocity.
     """
     system = solution.system
     i = system.regime_element if element is None else element
@@ -118,7 +130,20 @@ def impacts(solution: Any, element: int | None = None) -> pd.DataFrame:
 
 
 def rattle_index(solution: Any, element: int | None = None) -> float:
-    """The rattle index of a periodic solution [W] (see the module docstring)."""
+    """The rattle index of a periodic solution [W] (see the module docstring).
+
+    Parameters
+    ----------
+    solution : Any
+        A periodic solution (a :class:`~driveline.response.PeriodicResult` of any solver).
+    element : int or None, optional
+        The index of the nonlinear element (default the system's first backlash).
+
+    Returns
+    -------
+    float
+        The rattle index of a periodic solution [W] (see the module docstring).
+    """
     i = solution.system.regime_element if element is None else element
     imp = impacts(solution, i)
     m = solution.system.equivalent_mass(i)
@@ -128,7 +153,22 @@ def rattle_index(solution: Any, element: int | None = None) -> float:
 def point_row(solution: Any, element: int | None = None) -> dict[str, Any]:
     """One map point on a clearance element (default the system's first backlash): the regime,
     impacts per period, the peak ``|force|``, the rattle index, the largest approach velocity
-    (regime ``"failed"`` and NaN figures without a steady state)."""
+    (regime ``"failed"`` and NaN figures without a steady state).
+
+    Parameters
+    ----------
+    solution : Any
+        A periodic solution (a :class:`~driveline.response.PeriodicResult` of any solver).
+    element : int or None, optional
+        The index of the nonlinear element (default the system's first backlash).
+
+    Returns
+    -------
+    dict[str, Any]
+        One map point on a clearance element (default the system's first backlash): the regime, impacts per
+        period, the peak ``|force|``, the rattle index, the largest approach velocity (regime ``"failed"``
+        and NaN figures without a steady state).
+    """
     system = solution.system
     i = system.regime_element if element is None else element
     out: dict[str, Any] = {}
@@ -154,7 +194,20 @@ def _failed_figures() -> dict[str, Any]:
 
 
 def omega_bar_of_speed(assembly: Assembly, speed_rpm: np.ndarray) -> np.ndarray:
-    """omega_bar of engine speeds [rpm]: ``firing_per_rev * rpm / 60 / f_ref``."""
+    """omega_bar of engine speeds [rpm]: ``firing_per_rev * rpm / 60 / f_ref``.
+
+    Parameters
+    ----------
+    assembly : Assembly
+        The assembly of components.
+    speed_rpm : ndarray
+        Engine speeds [rpm].
+
+    Returns
+    -------
+    ndarray
+        omega_bar of engine speeds [rpm]: ``firing_per_rev * rpm / 60 / f_ref``.
+    """
     if assembly.firing_per_rev is None:
         _v.fail("firing_per_rev", "set in the system file's [system] table for an engine-speed axis",
                 None, "or give the frequency axis as omega_bar")
@@ -168,6 +221,19 @@ class Axis:
 
     Only the spec is kept: an axis of a million values is three numbers until
     a row asks for one of them (:meth:`value`, equal to ``np.linspace``'s).
+
+    Parameters
+    ----------
+    name : str
+        The axis' name.
+    lo : float
+        The first value.
+    hi : float
+        The last value.
+    n : int
+        The number of values.
+    given : tuple[float, ...] or None, optional
+        The values, when given as a sequence.
     """
 
     name: str
@@ -237,7 +303,20 @@ class Axis:
 
 
 def grid_axis(name: str, spec: str | Sequence[float] | None) -> np.ndarray | None:
-    """An axis from ``"lo:hi:n"`` (n equally spaced values, both ends included) or a sequence."""
+    """An axis from ``"lo:hi:n"`` (n equally spaced values, both ends included) or a sequence.
+
+    Parameters
+    ----------
+    name : str
+        The axis' name (for the message of a bad value).
+    spec : str or Sequence[float] or None
+        ``"lo:hi:n"``, a sequence of values, or None.
+
+    Returns
+    -------
+    ndarray or None
+        An axis from ``"lo:hi:n"`` (n equally spaced values, both ends included) or a sequence.
+    """
     return None if spec is None else Axis.parse(name, spec).values()
 
 
@@ -337,6 +416,33 @@ class MapPlan:
     Made by :func:`plan_map`; :func:`run_map` computes it. Rows are the
     torques (every mean times every amplitude), each a sweep over the
     frequency axis.
+
+    Parameters
+    ----------
+    assembly : Assembly
+        The system's assembly.
+    frequency : Axis
+        The frequency axis (``omega_bar`` or ``speed_rpm``).
+    amplitude : Axis or None
+        The torque amplitude axis (None: the file's amplitude).
+    mean : Axis or None
+        The mean torque axis (None: the file's mean).
+    order : int or None
+        The engine order excited (None: the file's).
+    at : str or None
+        The coordinate named for the load (None: the file's).
+    load_at : str
+        The coordinate the load acts on.
+    method : str
+        The solver of the points: ``"ns"`` or ``"exact"``.
+    element : int
+        The index of the clearance element mapped.
+    element_name : str
+        Its name.
+    settings : dict[str, Any]
+        The solver's settings.
+    key : str
+        A hash of the grid and the system (a journal of another grid is refused).
     """
 
     assembly: Assembly
@@ -387,6 +493,34 @@ def plan_map(assembly: Assembly, omega_bar: str | Sequence[float] | None = None,
 
     The axes may be ``"lo:hi:n"`` specs: the grid is never built as a list,
     so a grid too large is refused (``max_points``) at once.
+
+    Parameters
+    ----------
+    assembly : Assembly
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    omega_bar : str or Sequence[float] or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    speed_rpm : str or Sequence[float] or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    amplitude : str or Sequence[float] or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    mean : str or Sequence[float] or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    order : int or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    at : str or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    element : str or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+    method : str, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`; default ``'auto'``.
+    max_points : int or None, optional
+        As the argument of that name of :func:`~driveline.rattle.rattle_map`.
+
+    Returns
+    -------
+    MapPlan
+        The plan: the checked arguments, the grid as axes, its size.
 
     Raises
     ------
@@ -462,6 +596,13 @@ def time_sample(plan: MapPlan, points: int = 8) -> tuple[float, float, int]:
     point for a grid of at most 64). A first, untimed solve loads the
     compiled kernels, as every new worker process does.
 
+    Parameters
+    ----------
+    plan : MapPlan
+        The planned map (:func:`~driveline.rattle.plan_map`).
+    points : int, optional
+        How many points of the grid to solve; default ``8``.
+
     Returns
     -------
     startup, per_point : float
@@ -528,6 +669,15 @@ class MapInterrupted(KeyboardInterrupt):
     """A map stopped by an interrupt (Ctrl-C, or SIGTERM turned into one): every finished row is in the
     journal, and a rerun resumes from it.
 
+    Parameters
+    ----------
+    kept : int
+        Rows finished and kept in the journal.
+    total : int
+        Rows of the grid.
+    journal : Path or None
+        The journal (None when there is none).
+
     Attributes
     ----------
     kept, total : int
@@ -545,6 +695,24 @@ class MapInterrupted(KeyboardInterrupt):
 def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv: str | Path | None = None,
             progress: Callable[[int, int], None] | None = None) -> MapResult:
     """Compute a planned map (:func:`plan_map`); the arguments as :func:`rattle_map`'s.
+
+    Parameters
+    ----------
+    plan : MapPlan
+        The planned map (:func:`~driveline.rattle.plan_map`).
+    executor : Any, optional
+        A ``concurrent.futures.Executor`` for the independent computations; default a local process pool.
+    workers : int or None, optional
+        Local processes (1: in this process, no pool).
+    csv : str or Path or None, optional
+        Where to write the map (and its journal beside it); None: nowhere.
+    progress : Callable[[int, int], None] or None, optional
+        Called with (rows done, rows) as rows finish.
+
+    Returns
+    -------
+    MapResult
+        The map: its table (one row per grid point) and its summary.
 
     Raises
     ------
@@ -714,7 +882,21 @@ def _append(journal: Path, r: int, rows: list[dict[str, Any]]) -> None:
 
 def journal_rows(plan: MapPlan, csv: str | Path) -> int:
     """Rows of ``plan`` a rerun would resume from the journal beside ``csv`` (0 without one); nothing is
-    written. A journal of another grid or system is a ``ValueError``, as in :func:`run_map`."""
+    written. A journal of another grid or system is a ``ValueError``, as in :func:`run_map`.
+
+    Parameters
+    ----------
+    plan : MapPlan
+        The planned map (:func:`~driveline.rattle.plan_map`).
+    csv : str or Path
+        The map's CSV file (its journal is ``<stem>.partial.csv`` beside it).
+
+    Returns
+    -------
+    int
+        Rows of ``plan`` a rerun would resume from the journal beside ``csv`` (0 without one); nothing is
+        written. A journal of another grid or system is a ``ValueError``, as in :func:`run_map`.
+    """
     path = Path(csv)
     journal = _journal(path)
     if not journal.exists():

@@ -25,7 +25,20 @@ _CURVE_SUFFIXES = ("_max", "_mean", "_min", "_rms")
 
 
 def curve_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
-    """Distance of each point (rows of ``pts``, shape (m, 2)) to the polyline ``poly`` (k, 2)."""
+    """Distance of each point (rows of ``pts``, shape (m, 2)) to the polyline ``poly`` (k, 2).
+
+    Parameters
+    ----------
+    pts : ndarray
+        Points, one per row (m, 2).
+    poly : ndarray
+        The polyline's vertices (k, 2).
+
+    Returns
+    -------
+    ndarray
+        Distance of each point (rows of ``pts``, shape (m, 2)) to the polyline ``poly`` (k, 2).
+    """
     if len(poly) == 1:
         return np.linalg.norm(pts - poly[0], axis=1)
     a, b = poly[:-1], poly[1:]
@@ -39,7 +52,22 @@ def curve_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
 
 
 def compare_curves(new: pd.DataFrame, ref: pd.DataFrame, curve_tol: float = 1e-2) -> list[str]:
-    """Differences between two sweep tables compared as curves (see the module docstring)."""
+    """Differences between two sweep tables compared as curves (see the module docstring).
+
+    Parameters
+    ----------
+    new : DataFrame
+        The regenerated sweep table.
+    ref : DataFrame
+        The committed one.
+    curve_tol : float, optional
+        The largest distance of a point to the other curve, relative to the curve's range; default ``0.01``.
+
+    Returns
+    -------
+    list[str]
+        Differences between two sweep tables compared as curves (see the module docstring).
+    """
     problems: list[str] = []
     if set(new["case"]) != set(ref["case"]):
         return [f"cases differ: {sorted(set(new['case']))} vs reference {sorted(set(ref['case']))}"]
@@ -78,6 +106,11 @@ def compare_frames(
         Relative tolerance for numeric columns.
     atol : float
         Absolute tolerance, relative to the column's largest magnitude in ``ref``.
+
+    Returns
+    -------
+    list[str]
+        Differences between two result tables, as readable lines (empty: equal).
     """
     problems: list[str] = []
     if list(new.columns) != list(ref.columns):
@@ -109,6 +142,15 @@ def compare_frames(
 
 def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict[str, list[str]]:
     """Compare every CSV of ``ref_dir`` with its namesake in ``new_dir``.
+
+    Parameters
+    ----------
+    new_dir : str or Path
+        The folder of regenerated results.
+    ref_dir : str or Path
+        The folder of the committed reference.
+    **tol : float
+        Tolerances passed on to :func:`~driveline.regression.compare_frames`.
 
     Returns
     -------

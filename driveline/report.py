@@ -37,7 +37,18 @@ class _HTML:
         return self.text
 
 def chapter_of(name: str) -> str:
-    """Book chapter (notebook stem) of a results name such as ``"fig07"``."""
+    """Book chapter (notebook stem) of a results name such as ``"fig07"``.
+
+    Parameters
+    ----------
+    name : str
+        A results name such as ``"fig07"``.
+
+    Returns
+    -------
+    str
+        Book chapter (notebook stem) of a results name such as ``"fig07"``.
+    """
     return chapter(name).notebook
 
 
@@ -50,6 +61,16 @@ def reproduction_table(results: str | Path | None = None) -> pd.DataFrame:
     reproducible / not checked; confirmed / refuted for the checks beyond
     the paper), ``chapter`` (file stem in ``book/``). The paper's claims come
     first.
+
+    Parameters
+    ----------
+    results : str or Path or None, optional
+        The results folder (default ``data/results/``).
+
+    Returns
+    -------
+    DataFrame
+        One row per claim of ``claims.toml``, with our verdict and the chapter that explains it.
     """
     # the committed reference, which the regeneration check keeps equal to what
     # the chapters compute (the report may run before them in a build)
@@ -90,6 +111,16 @@ def scoreboard(table: pd.DataFrame) -> _HTML:
     A tile is green when every checkable statement of that figure is
     reproduced (confirmed), amber when some are, red when none is, grey when
     none can be checked here; it counts the verdicts and links to the chapter.
+
+    Parameters
+    ----------
+    table : DataFrame
+        The reproduction table (:func:`~driveline.report.reproduction_table`).
+
+    Returns
+    -------
+    _HTML
+        One tile per figure and table of the paper (then per chapter beyond it), coloured by its verdicts.
     """
     import html
 
@@ -120,7 +151,18 @@ def scoreboard(table: pd.DataFrame) -> _HTML:
 
 
 def grouped(table: pd.DataFrame) -> _HTML:
-    """The report's rows grouped by the figure or table they belong to, in the book's order."""
+    """The report's rows grouped by the figure or table they belong to, in the book's order.
+
+    Parameters
+    ----------
+    table : DataFrame
+        The reproduction table (:func:`~driveline.report.reproduction_table`).
+
+    Returns
+    -------
+    _HTML
+        The report's rows grouped by the figure or table they belong to, in the book's order.
+    """
     import html
 
     label = {c.notebook: c.paper for c in REGISTRY}
@@ -138,7 +180,13 @@ def grouped(table: pd.DataFrame) -> _HTML:
 
 
 def figure_table() -> pd.DataFrame:
-    """Every figure and table: chapter notebook, library function, results files, tests (the registry)."""
+    """Every figure and table: chapter notebook, library function, results files, tests (the registry).
+
+    Returns
+    -------
+    DataFrame
+        Every figure and table: chapter notebook, library function, results files, tests (the registry).
+    """
     from .studies.registry import frame
 
     return frame()
@@ -150,6 +198,16 @@ def procedure_summary(results: str | Path | None = None) -> tuple[pd.DataFrame, 
     Returns our Table 3 per procedure (pattern, cells as the paper's, out of
     how many) and our Table 4 per procedure (the smallest feasible eps2 in mm
     for each N, with the paper's row).
+
+    Parameters
+    ----------
+    results : str or Path or None, optional
+        The results folder (default ``data/results/``).
+
+    Returns
+    -------
+    tuple[DataFrame, DataFrame]
+        Tables 3 and 4 under every procedure, from the committed results, for the report.
     """
     folder = Path(results) if results is not None else DATA_DIR / "results"
     pat = pd.read_csv(folder / "table3_pattern.csv")[["procedure", "pattern", "cells_as_paper", "cells"]]
@@ -172,6 +230,18 @@ def readme_figure(path: str | Path = README_FIGURE, results: str | Path | None =
 
     ``python -m driveline readme`` writes it (and the README's table); a test
     fails when ``docs/fig08.png`` is not what this draws from ``data/results/``.
+
+    Parameters
+    ----------
+    path : str or Path, optional
+        Where to write the picture (default ``docs/fig08.png``).
+    results : str or Path or None, optional
+        The results folder (default ``data/results/``).
+
+    Returns
+    -------
+    Path
+        The picture's path.
     """
     import matplotlib
 
@@ -193,7 +263,19 @@ def readme_figure(path: str | Path = README_FIGURE, results: str | Path | None =
 
 def write_readme_table(readme: str | Path = DATA_DIR.parent / "README.md") -> bool:
     """Put the registry's table into the README (between its header row and the next blank line);
-    True when the file changed."""
+    True when the file changed.
+
+    Parameters
+    ----------
+    readme : str or Path, optional
+        The README (default the repository's).
+
+    Returns
+    -------
+    bool
+        Put the registry's table into the README (between its header row and the next blank line); True when
+        the file changed.
+    """
     from .studies.registry import markdown_table
 
     readme = Path(readme)

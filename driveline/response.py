@@ -122,7 +122,18 @@ def _stat_columns(system) -> list[tuple[str, str, Any, str]]:
 
 
 def columns(system) -> list[str]:
-    """The sweep-table columns of a system, in order."""
+    """The sweep-table columns of a system, in order.
+
+    Parameters
+    ----------
+    system
+        The system (any :class:`~driveline.system.MechanicalSystem`).
+
+    Returns
+    -------
+    list[str]
+        The sweep-table columns of a system, in order.
+    """
     cols = ["omega_bar"] + [c for c, *_ in _stat_columns(system)]
     if system.regime_element is not None:
         cols.append("regime")
@@ -130,7 +141,18 @@ def columns(system) -> list[str]:
 
 
 def units(system) -> dict[str, str]:
-    """The unit of every sweep-table column (``"-"`` for dimensionless ones)."""
+    """The unit of every sweep-table column (``"-"`` for dimensionless ones).
+
+    Parameters
+    ----------
+    system
+        The system (any :class:`~driveline.system.MechanicalSystem`).
+
+    Returns
+    -------
+    dict[str, str]
+        The unit of every sweep-table column (``"-"`` for dimensionless ones).
+    """
     u = {"omega_bar": "-"}
     u.update({c: unit for c, _, _, unit in _stat_columns(system)})
     u.update(regime="-", converged="-", stable="-", iterations="-", residual="-")
@@ -145,7 +167,18 @@ def _output_series(system, o, X: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 def time_history(solution: PeriodicSolution) -> pd.DataFrame:
-    """One period of a solution: ``t`` [s] and every output of its system (their units)."""
+    """One period of a solution: ``t`` [s] and every output of its system (their units).
+
+    Parameters
+    ----------
+    solution : PeriodicSolution
+        A periodic solution (a :class:`~driveline.response.PeriodicResult` of any solver).
+
+    Returns
+    -------
+    DataFrame
+        One period of a solution: ``t`` [s] and every output of its system (their units).
+    """
     t, X, _ = solution.samples()
     system = solution.system
     data = {"t": t}
@@ -164,6 +197,16 @@ def stats(solution: PeriodicSolution) -> dict[str, Any]:
     element's deflection (the laws are monotone, up to Model I's overshoot of
     0.14 k_g / sigma before contact); ``mean`` and ``rms`` come from the
     period's equally spaced samples.
+
+    Parameters
+    ----------
+    solution : PeriodicSolution
+        A periodic solution (a :class:`~driveline.response.PeriodicResult` of any solver).
+
+    Returns
+    -------
+    dict[str, Any]
+        The statistics of every output over one period, and the regime.
     """
     system = solution.system
     smp = solution.samples()
@@ -196,7 +239,18 @@ def stats(solution: PeriodicSolution) -> dict[str, Any]:
 
 
 def row(solution: PeriodicSolution) -> dict[str, Any]:
-    """One row of a sweep table: omega_bar, the statistics (if converged) and the flags."""
+    """One row of a sweep table: omega_bar, the statistics (if converged) and the flags.
+
+    Parameters
+    ----------
+    solution : PeriodicSolution
+        A periodic solution (a :class:`~driveline.response.PeriodicResult` of any solver).
+
+    Returns
+    -------
+    dict[str, Any]
+        One row of a sweep table: omega_bar, the statistics (if converged) and the flags.
+    """
     r: dict[str, Any] = {"omega_bar": float(solution.omega_bar)}
     if solution.success:
         r.update(stats(solution))
@@ -216,6 +270,11 @@ def frame(system, solutions: Iterable[PeriodicSolution], extra: dict[str, Any] |
         The solutions, one row each, in order.
     extra : dict, optional
         Further columns (name -> sequence of values, or a scalar), appended.
+
+    Returns
+    -------
+    DataFrame
+        The sweep table of some solutions of one system (columns :func:`columns`, units in attrs).
     """
     cols = columns(system)
     df = pd.DataFrame([row(s) for s in solutions], columns=cols)
@@ -233,6 +292,13 @@ def harmonics_of_samples(x: ArrayLike, n_harmonics: int) -> tuple[NDArray, NDArr
     Exact-period sampling, no window. With ``x(t) = a_0 + sum a_k cos(k Omega t)
     + b_k sin(k Omega t)`` the amplitude is ``sqrt(a_k^2 + b_k^2)`` and the
     phase ``atan2(-b_k, a_k)`` (so that ``x = sum A_k cos(k Omega t + phi_k)``).
+
+    Parameters
+    ----------
+    x : ArrayLike
+        One period of equally spaced samples.
+    n_harmonics : int
+        How many harmonics.
 
     Returns
     -------

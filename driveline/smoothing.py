@@ -67,22 +67,74 @@ def _check_positive(name: str, value: float) -> float:
 
 
 def step_tanh(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
-    """Smoothed unit step U1(x) = (tanh(sigma x) + 1)/2 of Eq. (6a)."""
+    """Smoothed unit step U1(x) = (tanh(sigma x) + 1)/2 of Eq. (6a).
+
+    Parameters
+    ----------
+    x : ArrayLike
+        Where to evaluate (an array).
+    sigma : float
+        The steepness sigma [1/m] of the smoothed step.
+
+    Returns
+    -------
+    ndarray
+        Smoothed unit step U1(x) = (tanh(sigma x) + 1)/2 of Eq. (6a).
+    """
     return _k.evaluate_step(_k.STEP_TANH, sigma, x)[0]
 
 
 def step_tanh_prime(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
-    """dU1/dx = (sigma/2) sech^2(sigma x)."""
+    """dU1/dx = (sigma/2) sech^2(sigma x).
+
+    Parameters
+    ----------
+    x : ArrayLike
+        Where to evaluate (an array).
+    sigma : float
+        The steepness sigma [1/m] of the smoothed step.
+
+    Returns
+    -------
+    ndarray
+        dU1/dx = (sigma/2) sech^2(sigma x).
+    """
     return _k.evaluate_step(_k.STEP_TANH, sigma, x)[1]
 
 
 def step_arctan(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
-    """Smoothed unit step U2(x) = ((2/pi) arctan(sigma x) + 1)/2 of Eq. (7a)."""
+    """Smoothed unit step U2(x) = ((2/pi) arctan(sigma x) + 1)/2 of Eq. (7a).
+
+    Parameters
+    ----------
+    x : ArrayLike
+        Where to evaluate (an array).
+    sigma : float
+        The steepness sigma [1/m] of the smoothed step.
+
+    Returns
+    -------
+    ndarray
+        Smoothed unit step U2(x) = ((2/pi) arctan(sigma x) + 1)/2 of Eq. (7a).
+    """
     return _k.evaluate_step(_k.STEP_ARCTAN, sigma, x)[0]
 
 
 def step_arctan_prime(x: ArrayLike, sigma: float) -> NDArray[np.float64]:
-    """dU2/dx = sigma / (pi (1 + (sigma x)^2))."""
+    """dU2/dx = sigma / (pi (1 + (sigma x)^2)).
+
+    Parameters
+    ----------
+    x : ArrayLike
+        Where to evaluate (an array).
+    sigma : float
+        The steepness sigma [1/m] of the smoothed step.
+
+    Returns
+    -------
+    ndarray
+        dU2/dx = sigma / (pi (1 + (sigma x)^2)).
+    """
     return _k.evaluate_step(_k.STEP_ARCTAN, sigma, x)[1]
 
 

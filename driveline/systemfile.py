@@ -254,6 +254,16 @@ def _checked(t: _Table, fn, *args):
 def load_assembly(path: str | Path) -> Assembly:
     """Read a system file (TOML, format in the module docstring) into an :class:`~driveline.assembly.Assembly`.
 
+    Parameters
+    ----------
+    path : str or Path
+        The file (default the repository's).
+
+    Returns
+    -------
+    Assembly
+        The assembly the file describes.
+
     Raises
     ------
     SystemFileError
@@ -459,5 +469,16 @@ def _built(a: Assembly, file: str) -> AssembledSystem:
 
 
 def load_system(path: str | Path) -> AssembledSystem:
-    """The system of a file (:func:`load_assembly`, then :meth:`Assembly.build() <driveline.assembly.Assembly.build>`)."""
+    """The system of a file (:func:`load_assembly`, then :meth:`Assembly.build() <driveline.assembly.Assembly.build>`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (default the repository's).
+
+    Returns
+    -------
+    AssembledSystem
+        The file's system, built (rigid-body modes removed).
+    """
     return _built(load_assembly(path), str(path))

@@ -44,7 +44,18 @@ SYMBOLS = {
 
 
 def header(name: Any) -> str:
-    """A column name as a header: ``peak_force_N`` -> ``peak force [N]``, ``eps2_mm`` -> ``ε2 [mm]``."""
+    """A column name as a header: ``peak_force_N`` -> ``peak force [N]``, ``eps2_mm`` -> ``ε2 [mm]``.
+
+    Parameters
+    ----------
+    name : Any
+        A column name.
+
+    Returns
+    -------
+    str
+        A column name as a header: ``peak_force_N`` -> ``peak force [N]``, ``eps2_mm`` -> ``ε2 [mm]``.
+    """
     s = str(name)
     unit = ""
     for suf, u in UNITS.items():
@@ -61,7 +72,20 @@ def header(name: Any) -> str:
 
 
 def number(v: Any, digits: int = 4) -> str:
-    """One value as a table shows it: ``digits`` significant digits, integers whole, a dash for n/a."""
+    """One value as a table shows it: ``digits`` significant digits, integers whole, a dash for n/a.
+
+    Parameters
+    ----------
+    v : Any
+        The value.
+    digits : int, optional
+        Significant digits; default ``4``.
+
+    Returns
+    -------
+    str
+        One value as a table shows it: ``digits`` significant digits, integers whole, a dash for n/a.
+    """
     if v is None or (isinstance(v, float) and math.isnan(v)) or v is pd.NA or v is pd.NaT:
         return DASH
     if isinstance(v, (bool, np.bool_)):
@@ -195,7 +219,13 @@ def _style(df: pd.DataFrame, digits, rename, formats, colours, raw_html, caption
 
 
 class NotedTable:
-    """A table whose rows each carry a note, shown in a row of its own below them (HTML)."""
+    """A table whose rows each carry a note, shown in a row of its own below them (HTML).
+
+    Parameters
+    ----------
+    html_text : str
+        The table as HTML.
+    """
 
     def __init__(self, html_text: str) -> None:
         self.html = html_text

@@ -36,7 +36,18 @@ __all__ = ["HarmonicBalance", "default_n_time", "coefficients_of_samples"]
 
 
 def default_n_time(harmonics: int) -> int:
-    """Default samples per period: the power of two >= 64 N (at least 256)."""
+    """Default samples per period: the power of two >= 64 N (at least 256).
+
+    Parameters
+    ----------
+    harmonics : int
+        The number of harmonics N of the harmonic balance.
+
+    Returns
+    -------
+    int
+        Default samples per period: the power of two >= 64 N (at least 256).
+    """
     return max(256, 2 ** math.ceil(math.log2(64 * harmonics)))
 
 
@@ -55,6 +66,12 @@ def coefficients_of_samples(X: NDArray[np.float64], harmonics: int) -> NDArray[n
         Samples; ``m >= 2 harmonics + 1``.
     harmonics : int
         N.
+
+    Returns
+    -------
+    ndarray
+        ``[a_0, a_1, b_1, ..., a_N, b_N]`` of each row of ``X``, sampled uniformly over one period (endpoint
+        excluded): the truncated Fourier series in the harmonic balance's layout.
     """
     X = np.atleast_2d(np.asarray(X, dtype=float))
     N = check_harmonics(harmonics)

@@ -129,7 +129,41 @@ class HBMSweep:
 
 @dataclass(frozen=True)
 class SweepSettings:
-    """Every setting of one harmonic balance sweep (see :func:`sweep` for their meaning)."""
+    """Every setting of one harmonic balance sweep (see :func:`sweep` for their meaning).
+
+    Parameters
+    ----------
+    omega_bar : tuple[float, float]
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    direction : str
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    harmonics : int
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    nu : int
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    n_time : int
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    method : str
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    step : float
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    tol : float
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    max_iter : int
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    stability : str
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    max_steps : int
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    h_min : float
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    h_max : float
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    restart : bool
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    stop_on_failure : bool
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    """
 
     omega_bar: tuple[float, float]
     direction: str
@@ -423,6 +457,25 @@ def stability_along(pts: list[HBMResult], segments: list[int], mode: str = "adap
     every point between them is evaluated, so a change of stability is located
     at the resolution of the branch's points. A skipped point gets the verdict
     of its evaluated neighbours (which agree) and no ``exponents``.
+
+    Parameters
+    ----------
+    pts : list[HBMResult]
+        The branch's points.
+    segments : list[int]
+        The segment of each point (no interpolation across a restart).
+    mode : str, optional
+        ``"adaptive"`` (skip points between equal verdicts, bisect changes) or ``"all"``; default
+        ``'adaptive'``.
+    max_skip : int, optional
+        The most points skipped between two evaluations; default ``8``.
+    safety : float, optional
+        How far from 1 the multipliers must stay for a skip; default ``4.0``.
+
+    Returns
+    -------
+    int
+        How many points were evaluated (the others inherit the verdict of their neighbours).
     """
     n = len(pts)
     if mode == "every":
@@ -463,12 +516,34 @@ def stability_along(pts: list[HBMResult], segments: list[int], mode: str = "adap
 # the branch's geometry: tangents and folds
 # --------------------------------------------------------------------------
 def path_point(q: HBMResult) -> NDArray[np.float64]:
-    """A point of the branch in the continuation's unknowns: (scaled coefficients, omega_bar)."""
+    """A point of the branch in the continuation's unknowns: (scaled coefficients, omega_bar).
+
+    Parameters
+    ----------
+    q : HBMResult
+        A point of the branch.
+
+    Returns
+    -------
+    ndarray
+        A point of the branch in the continuation's unknowns: (scaled coefficients, omega_bar).
+    """
     return np.concatenate([q.coefficients.ravel() / q.hb.scale, [q.omega_bar]])
 
 
 def tangents(sw: HBMSweep) -> NDArray[np.float64]:
-    """Unit tangents (scaled unknowns, omega_bar) of every point of a sweep, oriented along the path."""
+    """Unit tangents (scaled unknowns, omega_bar) of every point of a sweep, oriented along the path.
+
+    Parameters
+    ----------
+    sw : HBMSweep
+        An HBM sweep (a branch).
+
+    Returns
+    -------
+    ndarray
+        Unit tangents (scaled unknowns, omega_bar) of every point of a sweep, oriented along the path.
+    """
     out = np.empty((len(sw.points), sw.points[0].hb.size + 1))
     fun = sw.points[0].hb.scaled()
     segs = sw.segments or [0] * len(sw.points)
@@ -491,6 +566,21 @@ def locate_folds(sw: HBMSweep, tol: float = 1e-12, max_bisections: int = 60) -> 
     width in omega_bar), ``kind`` ("upper": the branch turns back to lower
     omega_bar, "lower": to higher), and the sweep-table statistics of the
     solution at the fold.
+
+    Parameters
+    ----------
+    sw : HBMSweep
+        An HBM sweep (a branch).
+    tol : float, optional
+        The tolerance of the fold's location; default ``1e-12``.
+    max_bisections : int, optional
+        The most bisections per fold; default ``60``.
+
+    Returns
+    -------
+    DataFrame
+        Every fold of the branch, located between the two points around it
+        (:func:`driveline.continuation.locate_fold`).
     """
     if len(sw.points) < 2:
         return pd.DataFrame(columns=["omega_bar", "index", "segment", "bracket", "kind"])

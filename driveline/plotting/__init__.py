@@ -81,7 +81,18 @@ __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the
 
 
 def drawing(name: str) -> Callable:
-    """The drawing function of a registry name such as ``"hbm_sweeps.fig07_model_sweeps"``."""
+    """The drawing function of a registry name such as ``"hbm_sweeps.fig07_model_sweeps"``.
+
+    Parameters
+    ----------
+    name : str
+        ``"<module>.<drawing>"``, as the registry names it.
+
+    Returns
+    -------
+    Callable
+        The drawing function of a registry name such as ``"hbm_sweeps.fig07_model_sweeps"``.
+    """
     mod, _, fn = name.partition(".")
     known = {m.__name__.rsplit(".", 1)[-1]: m for m in MODULES}
     if mod not in known or fn not in known[mod].__all__:

@@ -74,6 +74,18 @@ def fit_page(fig: Figure, width: float = PAGE_WIDTH) -> Figure:
 
     The height shrinks by the fourth root of the width's factor (and not
     below 2.8 in), so panels keep room for their labels; the layout is redone.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    width : float, optional
+        The page's content width [in]; default ``6.0``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
     """
     w, h = fig.get_size_inches()
     if w > width * 1.001:
@@ -172,7 +184,18 @@ def _fit_titles(fig: Figure, smallest: float = 7.5) -> None:
                 t.set_text(text[:cut] + "\n" + text[cut + 1:])
 
 def for_the_page(fn):
-    """Decorate a drawing function: its figure fitted to the page (:func:`fit_page`)."""
+    """Decorate a drawing function: its figure fitted to the page (:func:`fit_page`).
+
+    Parameters
+    ----------
+    fn
+        A drawing function returning a figure.
+
+    Returns
+    -------
+    object
+        The drawing function, its figure fitted to the page.
+    """
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         return fit_page(fn(*args, **kwargs))

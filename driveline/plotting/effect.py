@@ -23,7 +23,20 @@ __all__ = ['exact_reference', 'smoothing_convergence', 'smoothing_effect']
 @for_the_page
 def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figure:
     """The exact backlash swept up (line) and down (markers): delta2 and F_gu extremes against omega_bar;
-    ``smoothed``, a sweep table, is drawn beneath it (broad grey) when given."""
+    ``smoothed``, a sweep table, is drawn beneath it (broad grey) when given.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+    smoothed : DataFrame or None, optional
+        A sweep table drawn beneath (broad grey), labelled by its ``case``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
@@ -51,7 +64,18 @@ def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figur
 @for_the_page
 def smoothing_convergence(study: Study) -> Figure:
     """(a) Model III's NS error against eps2, (b) Models I, II's against 1/sigma_g, log-log, with the
-    observed orders; (c) the HBM of the exact law against N, with the best an N-term series can do."""
+    observed orders; (c) the HBM of the exact law against N, with the best an N-term series can do.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     ns, orders, hb = study.frames["ns"], study.frames["orders"], study.frames["hbm_exact"]
     # 2 x 2: (a) and (b) above, (c) and the legends below
@@ -101,7 +125,22 @@ def smoothing_convergence(study: Study) -> Figure:
 def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: float = 0.01) -> Figure:
     """(a) Accuracy against cost: the largest error of the delta2 and F_gu peaks of every setting and
     method against its sweep's time (``timing``, this run's), the cheapest within ``limit`` of the
-    peaks and the band edges ringed; (b) the error along omega_bar for Model III at the paper's eps2."""
+    peaks and the band edges ringed; (b) the error along omega_bar for Model III at the paper's eps2.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+    timing : DataFrame or None, optional
+        The time of each sweep (default the study's own ``timing`` frame).
+    limit : float, optional
+        The relative error the cheapest setting must stay within; default ``0.01``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     acc, prof = study.frames["accuracy"], study.frames["profiles"]
     tim = timing if timing is not None else study.frames.get("timing")

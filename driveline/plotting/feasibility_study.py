@@ -54,7 +54,18 @@ def _min_eps2_panel(ax, tab: pd.DataFrame, natural: list[str], n: int, b_m: floa
 @for_the_page
 def table3_feasibility(study: Study) -> Figure:
     """The procedure map: one panel per setting family; rows the procedures, columns model and N;
-    green accomplished, red not; a black frame where the cell differs from the paper's Table 3."""
+    green accomplished, red not; a black frame where the cell differs from the paper's Table 3.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     mp = study.frames["map"]
     paper_sigma = mp.loc[mp["model"] == "I", "sigma_per_m"].max()
@@ -105,7 +116,18 @@ def table3_feasibility(study: Study) -> Figure:
 
 @for_the_page
 def table3_sigma(study: Study) -> Figure:
-    """Models I and II at three sigma_g: how many natural-stepping settings accomplish each N."""
+    """Models I and II at three sigma_g: how many natural-stepping settings accomplish each N.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     mp = study.frames["map"]
     nat = mp[mp["procedure"].isin(study.settings["natural"]) & mp["model"].isin(["I", "II"])]
@@ -126,7 +148,18 @@ def table3_sigma(study: Study) -> Figure:
 
 @for_the_page
 def table4_min_eps2(study: Study) -> Figure:
-    """Table 4 as a figure: the smallest feasible eps2 against N for every procedure family."""
+    """Table 4 as a figure: the smallest feasible eps2 against N for every procedure family.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     fig, ax = plt.subplots(figsize=(7, 4.6))
     _min_eps2_panel(ax, study.frames["min_eps2"], study.settings["natural"], study.settings["n"],
@@ -138,7 +171,18 @@ def table4_min_eps2(study: Study) -> Figure:
 @for_the_page
 def fig14_eps2_accuracy(study: Study) -> Figure:
     """Fig. 14: (a) delta1 max/mean/min of each N at its Table 4 eps2, with the NS;
-    (b) the smallest feasible eps2 against N."""
+    (b) the smallest feasible eps2 against N.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, (a, bx) = plt.subplots(2, 1, figsize=(6, 7.6))

@@ -22,7 +22,18 @@ __all__ = ['fig07_model_sweeps', 'fig13_eps2_effect']
 
 @for_the_page
 def fig07_model_sweeps(study: Study) -> Figure:
-    """Fig. 7: delta2 max/mean/min against omega_bar for Models I, II, III."""
+    """Fig. 7: delta2 max/mean/min against omega_bar for Models I, II, III.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -42,7 +53,18 @@ def fig07_model_sweeps(study: Study) -> Figure:
 
 @for_the_page
 def fig13_eps2_effect(study: Study) -> Figure:
-    """Fig. 13: (a) delta2 max/mean/min and (b) RMS for several eps2."""
+    """Fig. 13: (a) delta2 max/mean/min and (b) RMS for several eps2.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")

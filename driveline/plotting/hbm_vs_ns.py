@@ -64,7 +64,18 @@ def _spectrum_panels(study: Study, name: str, unit: str, scale: float) -> Figure
 
 @for_the_page
 def fig08_hbm_vs_ns(study: Study) -> Figure:
-    """Fig. 8: delta2 max/mean/min, HBM against NS (up and down)."""
+    """Fig. 8: delta2 max/mean/min, HBM against NS (up and down).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -89,7 +100,18 @@ def fig08_hbm_vs_ns(study: Study) -> Figure:
 
 @for_the_page
 def fig09_time_histories(study: Study) -> Figure:
-    """Fig. 9: delta1(t) and delta2(t), NS (solid) against HBM (dashed)."""
+    """Fig. 9: delta1(t) and delta2(t), NS (solid) against HBM (dashed).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     fig = _pair_panels(study, [("delta1_ns_rad", "delta1_hbm_rad", r"$\delta_1$", 1.0),
                                ("delta2_ns_m", "delta2_hbm_m", r"$\delta_2$", MM)], ["rad", "mm"])
     b2 = 0.5 * study.settings["b_m"] * MM
@@ -101,25 +123,69 @@ def fig09_time_histories(study: Study) -> Figure:
 
 @for_the_page
 def fig10_mesh_force(study: Study) -> Figure:
-    """Fig. 10: F_gu(t), NS (solid) against HBM (dashed)."""
+    """Fig. 10: F_gu(t), NS (solid) against HBM (dashed).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     return _pair_panels(study, [("F_ns_N", "F_hbm_N", r"$F_{gu}$", 1.0)], ["N"])
 
 
 @for_the_page
 def fig11_spectra_delta2(study: Study) -> Figure:
-    """Fig. 11: harmonics of delta2, NS against HBM."""
+    """Fig. 11: harmonics of delta2, NS against HBM.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     return _spectrum_panels(study, r"$\delta_2$", "mm", MM)
 
 
 @for_the_page
 def fig12_spectra_force(study: Study) -> Figure:
-    """Fig. 12: harmonics of F_gu, NS against HBM."""
+    """Fig. 12: harmonics of F_gu, NS against HBM.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     return _spectrum_panels(study, r"$F_{gu}$", "N", 1.0)
 
 
 @for_the_page
 def ns_accuracy(study: Study) -> Figure:
-    """Relative error of the NS extremes against the step (points per contact-mode period)."""
+    """Relative error of the NS extremes against the step (points per contact-mode period).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     tab = study.frames["refinement"]
     fig, ax = plt.subplots(figsize=(6, 4))

@@ -28,6 +28,24 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
     A point without a steady state (regime ``"failed"``) is drawn as a hatched cell.
 
     ``points``: (x, y, label) markers such as the paper's operating points.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        A map's table (:func:`driveline.rattle.rattle_map`).
+    x : str, optional
+        The column along x: ``omega_bar``, ``speed_rpm`` or ``frequency_Hz``; default ``'omega_bar'``.
+    y : str or None, optional
+        The column along y (default the amplitude if it varies, else the mean torque).
+    points : list[tuple[float, float, str]] or None, optional
+        (x, y, label) markers such as the paper's operating points.
+    title : str, optional
+        The title of each panel; default ``''``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
     """
     import matplotlib.patches as mpatches
 

@@ -20,7 +20,18 @@ __all__ = ['why_hbm_fails']
 
 @for_the_page
 def why_hbm_fails(study: Study) -> Figure:
-    """The branch of Model III with its folds and grazing events (N as in the study), and delta2(t) at a fold."""
+    """The branch of Model III with its folds and grazing events (N as in the study), and delta2(t) at a fold.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df, folds, graz = study.frames["sweep"], study.frames["folds"], study.frames["grazing"]
     fails = study.frames["failures"]

@@ -17,7 +17,18 @@ __all__ = ['fig02_mesh_force']
 
 @for_the_page
 def fig02_mesh_force(study: Study) -> Figure:
-    """Fig. 2b: the expected (exact) mesh force against rho."""
+    """Fig. 2b: the expected (exact) mesh force against rho.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["force"]
     fig, ax = plt.subplots(figsize=(5.5, 3.5))

@@ -46,7 +46,18 @@ def _model3_panels(
 
 @for_the_page
 def fig03_unit_steps(study: Study) -> Figure:
-    """Fig. 3: U1 (tanh) and U2 (arctan)."""
+    """Fig. 3: U1 (tanh) and U2 (arctan).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["curves"]
     fig, ax = plt.subplots(figsize=(5.5, 3.5))
@@ -62,7 +73,18 @@ def fig03_unit_steps(study: Study) -> Figure:
 
 @for_the_page
 def fig04_model3_order(study: Study) -> Figure:
-    """Fig. 4: Model III for orders n (a) and eps1 against n (b)."""
+    """Fig. 4: Model III for orders n (a) and eps1 against n (b).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     labels = {f"F_n{n}_N": f"n = {n}" for n in study.settings["n_values"]}
     fig, bx = _model3_panels(study, labels, "n", 1.0)
     bx.set_xlabel("order n")
@@ -73,7 +95,18 @@ def fig04_model3_order(study: Study) -> Figure:
 
 @for_the_page
 def fig05_model3_eps2(study: Study) -> Figure:
-    """Fig. 5: Model III for several eps2 (a) and eps1 against eps2 (b)."""
+    """Fig. 5: Model III for several eps2 (a) and eps1 against eps2 (b).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     labels = {
         f"F_eps2_{e:.0e}_N": rf"$\varepsilon_2$ = {e * MM:g} mm" for e in study.settings["eps2_values_m"]
     }
@@ -88,7 +121,18 @@ def fig05_model3_eps2(study: Study) -> Figure:
 
 @for_the_page
 def fig06_model_comparison(study: Study) -> Figure:
-    """Fig. 6: Models I, II, III; rows: each sigma; columns: full range, -b/2, +b/2."""
+    """Fig. 6: Models I, II, III; rows: each sigma; columns: full range, -b/2, +b/2.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     sigmas = study.settings["sigmas_per_m"]
     fig, axes = plt.subplots(len(sigmas), 3, figsize=(6, 2.5 * len(sigmas) + 0.9), squeeze=False,

@@ -110,6 +110,20 @@ def crossings(frame: pd.DataFrame, col: str, level: float) -> list[float]:
     Linear interpolation between the two points around each sign change, in
     the order of the path (a branch that folds can cross several times);
     never across a restart (a change of ``segment``).
+
+    Parameters
+    ----------
+    frame : DataFrame
+        A sweep table (one row per point, ``omega_bar`` first).
+    col : str
+        The column.
+    level : float
+        The level it crosses.
+
+    Returns
+    -------
+    list[float]
+        omega_bar where ``col`` crosses ``level`` between consecutive points of one segment.
     """
     w, y, seg = frame["omega_bar"].to_numpy(), frame[col].to_numpy() - level, _segments(frame)
     above = y > 0  # a point exactly on the level counts as below, so it is crossed once
@@ -124,6 +138,18 @@ def impact_bands(frame: pd.DataFrame, half_gap: float) -> dict[str, tuple[float,
 
     Returns the first and last crossing of each level as ``(low, high)``
     omega_bar; NaN when the level is never crossed.
+
+    Parameters
+    ----------
+    frame : DataFrame
+        A sweep table (one row per point, ``omega_bar`` first).
+    half_gap : float
+        Half the backlash, b/2 [m].
+
+    Returns
+    -------
+    dict[str, tuple[float, float]]
+        Impact band (``delta2_min`` crosses +b/2) and double-sided band (crosses -b/2).
     """
     out = {}
     for key, level in (("impact", half_gap), ("double_sided", -half_gap)):
@@ -194,7 +220,22 @@ class BranchGap:
 
 
 def branch_gap(a: list[np.ndarray], b: list[np.ndarray], grid: Sequence[float]) -> BranchGap:
-    """Compare two branches given by :func:`~driveline.studies.branch_values` (one column) on the same grid."""
+    """Compare two branches given by :func:`~driveline.studies.branch_values` (one column) on the same grid.
+
+    Parameters
+    ----------
+    a : list[ndarray]
+        The values of one branch (:func:`~driveline.studies.branch_values`, one column).
+    b : list[ndarray]
+        The values of the other, on the same grid.
+    grid : Sequence[float]
+        The omega_bar grid of both.
+
+    Returns
+    -------
+    BranchGap
+        The largest difference, where, and over which range both branches exist.
+    """
     worst, where, used = -np.inf, np.nan, []
     profile = np.full(len(grid), np.nan)
     for i, (w, va, vb) in enumerate(zip(grid, a, b)):

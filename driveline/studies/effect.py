@@ -43,7 +43,23 @@ EXTREMES = {"delta1_max": "delta1 range", "delta1_min": "delta1 range", "delta2_
 
 @cached
 def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float, ...] = (0.825, 1.0, 1.1)) -> Study:
-    """The exact backlash swept up and down over the 101 frequencies, and its cross-check."""
+    """The exact backlash swept up and down over the 101 frequencies, and its cross-check.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    check_at : tuple[float, ...], optional
+        The omega_bar values where the exact solution is checked against an independent reference; default
+        ``(0.825, 1.0, 1.1)``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     sys_ = Driveline(p, ExactBacklash)
     frames, sweeps = [], {}
@@ -105,7 +121,20 @@ def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float
 
 
 def observed_order(x: np.ndarray, err: np.ndarray) -> float:
-    """The slope of log(err) against log(x) by least squares (the observed order of convergence)."""
+    """The slope of log(err) against log(x) by least squares (the observed order of convergence).
+
+    Parameters
+    ----------
+    x : ndarray
+        The smoothing parameter (eps2, or 1/sigma_g).
+    err : ndarray
+        The error at each value.
+
+    Returns
+    -------
+    float
+        The slope of log(err) against log(x) by least squares (the observed order of convergence).
+    """
     x, err = np.asarray(x, dtype=float), np.asarray(err, dtype=float)
     ok = np.isfinite(err) & (err > 0)
     if ok.sum() < 2:
@@ -174,6 +203,34 @@ def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tup
     extremes are against the exact steady state at the same frequency; the
     observed order is the least-squares slope in log-log of each error
     against eps2 (Model III) or 1/sigma_g (Models I and II).
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : tuple[float, ...], optional
+        The operating points (omega_bar) of the NS convergence; default ``(0.825, 1.0)``.
+    eps2_values : tuple[float, ...], optional
+        The values of eps2 [m] compared.
+    sigmas : tuple[float, ...], optional
+        The values of sigma_g [1/m] compared.
+    ppm : int, optional
+        RK4 steps per period of the contact mode; default ``192``.
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N of the HBM of the exact law.
+    hbm_omega_bar : float, optional
+        The omega_bar of the HBM convergence; default ``1.0``.
+    n_time : int, optional
+        AFT samples per period of that HBM; default ``8192``.
+    workers : int or None, optional
+        Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     sys_ex = Driveline(p, ExactBacklash)
@@ -305,6 +362,24 @@ def smoothing_effect(params: DrivelineParams | None = None, settings: tuple = SE
     and -b/2). ``profiles`` holds each error at every frequency. Times: the wall time of
     each sweep (the HBM by pseudo-arclength with restarts over [0.5, 1.5],
     the NS up the 101 frequencies), against the exact sweep's.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    settings : tuple, optional
+        The smoothing settings compared: (model key, parameter name, value).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N of the HBM sweeps; default ``(6, 8, 10, 12)``.
+    workers : int or None, optional
+        Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     ref = exact_reference(p)

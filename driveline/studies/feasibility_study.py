@@ -125,13 +125,25 @@ PROCEDURES: tuple[Procedure, ...] = (
 )
 
 def paper_table3() -> dict[tuple[str, int], bool]:
-    """Table 3 of the paper: ``{(model key, N): feasible}``."""
+    """Table 3 of the paper: ``{(model key, N): feasible}``.
+
+    Returns
+    -------
+    dict[tuple[str, int], bool]
+        Table 3 of the paper: ``{(model key, N): feasible}``.
+    """
     t = load_paper_tables()["table3"]
     return {(m, int(N)): bool(ok) for m in MODELS for N, ok in zip(t["harmonics"], t[m])}
 
 
 def paper_table4() -> dict[int, float]:
-    """Table 4 of the paper: ``{N: smallest eps2 [m]}`` (the paper's mm read as mm)."""
+    """Table 4 of the paper: ``{N: smallest eps2 [m]}`` (the paper's mm read as mm).
+
+    Returns
+    -------
+    dict[int, float]
+        Table 4 of the paper: ``{N: smallest eps2 [m]}`` (the paper's mm read as mm).
+    """
     t = load_paper_tables()["table4"]
     scale = {"mm": 1e-3, "m": 1.0}[t["unit"]]
     return {int(N): float(e) * scale for N, e in zip(t["harmonics"], t["eps2"])}
@@ -143,6 +155,18 @@ def table4_params(params: DrivelineParams, harmonics: int) -> DrivelineParams:
     The paper keeps n = 20; its 3e-3 mm for N = 12 is outside Model III's
     range for n = 20 ((n-1) eps2 < b/2 needs eps2 < 2.63e-3 mm), so there the
     largest even order that admits it is used (n = 16).
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+    harmonics : int
+        The number of harmonics N of the harmonic balance.
+
+    Returns
+    -------
+    DrivelineParams
+        The parameters of Model III at the paper's Table 4 eps2 for ``harmonics``.
     """
     e = paper_table4()[harmonics]
     n = params.n
@@ -159,6 +183,22 @@ def feasibility(system: Driveline, harmonics: int, method: str = "arclength",
     procedure (8 corrector iterations, ``h_min`` 1e-6); ``n_time`` overrides
     the samples. Returns :meth:`Procedure.verdict` with ``method`` and
     ``harmonics`` added.
+
+    Parameters
+    ----------
+    system : Driveline
+        The driveline.
+    harmonics : int
+        The number of harmonics N of the harmonic balance.
+    method : str, optional
+        ``"natural"`` (the base procedure) or ``"arclength"``; default ``'arclength'``.
+    n_time : int or None, optional
+        AFT samples per period (default :func:`~driveline.hbm.discretisation.default_n_time`).
+
+    Returns
+    -------
+    dict[str, Any]
+        The verdict: accomplished or not, the omega_bar reached, the status and the sweep.
     """
     proc = BASE if method == "natural" else Procedure("arclength", "arclength", method="arclength",
                                                        max_iter=8)
@@ -226,6 +266,27 @@ def procedure_map(params: DrivelineParams | None = None, harmonics: tuple[int, .
     ``status`` of the sweep, ``omega_bar_reached``, ``points``, ``failures``,
     ``max_residual``, ``seconds``, ``reason``). The cells run on ``workers``
     local processes (default: every core; see :mod:`driveline.parallel`).
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N; default ``(6, 8, 10, 12)``.
+    procedures : tuple[Procedure, ...], optional
+        The sweep procedures of the grid.
+    variants : tuple[str, ...], optional
+        The model variants of the map (``VARIANTS``).
+    sigmas : tuple[float, ...], optional
+        The values of sigma_g [1/m] compared; default ``(1000000.0, 100000000.0)``.
+    workers : int or None, optional
+        Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
+
+    Returns
+    -------
+    DataFrame
+        Table 3 under every procedure of the grid: one row per procedure, model variant and N.
     """
     p = paper_params(params)
     tasks = [(p, m, N, proc) for proc in procedures for m in variants for N in harmonics]
@@ -245,6 +306,20 @@ def table3_pattern(runs: pd.DataFrame, harmonics: tuple[int, ...], model_iii: st
     text (``"I: Oxxx; II: Oxxx; III: OOOO"``), the number of cells that agree
     with the paper, and the number of cells. A cell without a run counts as
     disagreeing (``?``).
+
+    Parameters
+    ----------
+    runs : DataFrame
+        Rows with ``model``, ``harmonics``, ``accomplished``.
+    harmonics : tuple[int, ...]
+        The numbers of harmonics N.
+    model_iii : str, optional
+        The model variant that stands for Model III; default ``'III at Table 4'``.
+
+    Returns
+    -------
+    tuple[str, int, int]
+        Our Table 3 from rows with ``model``, ``harmonics``, ``accomplished``, against the paper's.
     """
     paper = {k: v for k, v in paper_table3().items() if k[1] in harmonics}
     key = {"I": "I", "II": "II", model_iii: "III"}
@@ -256,7 +331,20 @@ def table3_pattern(runs: pd.DataFrame, harmonics: tuple[int, ...], model_iii: st
 
 
 def pattern_table(mp: pd.DataFrame, harmonics: tuple[int, ...]) -> pd.DataFrame:
-    """One row per procedure (at the paper's sigma_g): our Table 3 and how many cells agree."""
+    """One row per procedure (at the paper's sigma_g): our Table 3 and how many cells agree.
+
+    Parameters
+    ----------
+    mp : DataFrame
+        The procedure map (:func:`~driveline.studies.procedure_map`).
+    harmonics : tuple[int, ...]
+        The numbers of harmonics N.
+
+    Returns
+    -------
+    DataFrame
+        One row per procedure (at the paper's sigma_g): our Table 3 and how many cells agree.
+    """
     paper_sigma = DrivelineParams.paper().sigma_g
     base = mp[mp["sigma_per_m"].isna() | (mp["sigma_per_m"] == paper_sigma)]
     rows = []
@@ -323,7 +411,29 @@ TABLE4_PROCEDURES: tuple[Procedure, ...] = (
 def eps2_bisection(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (6, 8, 10, 12),
                    procedures: tuple[Procedure, ...] = TABLE4_PROCEDURES, lo: float = 1e-10,
                    rtol: float = 0.1, workers: int | None = None) -> pd.DataFrame:
-    """Every evaluation of the Table 4 bisections: one row per (procedure, N, eps2 tried)."""
+    """Every evaluation of the Table 4 bisections: one row per (procedure, N, eps2 tried).
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N; default ``(6, 8, 10, 12)``.
+    procedures : tuple[Procedure, ...], optional
+        The sweep procedures of the grid.
+    lo : float, optional
+        The smallest eps2 [m] tried; default ``1e-10``.
+    rtol : float, optional
+        The relative width the bisection narrows eps2 to; default ``0.1``.
+    workers : int or None, optional
+        Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
+
+    Returns
+    -------
+    DataFrame
+        Every evaluation of the Table 4 bisections: one row per (procedure, N, eps2 tried).
+    """
     p = paper_params(params)
     tasks = [(p, N, proc, lo, rtol) for proc in procedures for N in harmonics]
     cost = [t[1] * (8 if t[2].restart or t[2].method == "arclength" else 1) for t in tasks]
@@ -337,7 +447,22 @@ def eps2_bisection(params: DrivelineParams | None = None, harmonics: tuple[int, 
 
 
 def min_eps2_table(bis: pd.DataFrame, params: DrivelineParams, lo: float) -> pd.DataFrame:
-    """Per procedure and N: the smallest feasible eps2 found and the largest infeasible one below it."""
+    """Per procedure and N: the smallest feasible eps2 found and the largest infeasible one below it.
+
+    Parameters
+    ----------
+    bis : DataFrame
+        The bisections' evaluations (:func:`~driveline.studies.eps2_bisection`).
+    params : DrivelineParams
+        The driveline's parameters.
+    lo : float
+        The smallest eps2 [m] tried.
+
+    Returns
+    -------
+    DataFrame
+        Per procedure and N: the smallest feasible eps2 found and the largest infeasible one below it.
+    """
     limit = ModelIII.eps2_limit(params.b, params.n)
     paper = paper_table4()
     rows = []
@@ -371,6 +496,20 @@ def table3_feasibility(params: DrivelineParams | None = None, harmonics: tuple[i
     Model III's column at the Table 4 eps2. The verdicts therefore judge the
     natural-stepping part of the map (every setting of the grid, since the
     paper states none) and, beside it, pseudo-arclength continuation.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N; default ``(6, 8, 10, 12)``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     mp = procedure_map(p, harmonics)
@@ -437,6 +576,24 @@ def table4_min_eps2(params: DrivelineParams | None = None, harmonics: tuple[int,
     for n = 20, then bisection in log(eps2) to ``rtol``. The verdict on each
     of the paper's values: the range over the natural-stepping settings,
     widened by the claim's factor, must contain it.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N; default ``(6, 8, 10, 12)``.
+    lo : float, optional
+        The smallest eps2 [m] tried (the bisection's lower end); default ``1e-10``.
+    rtol : float, optional
+        The relative width the bisection narrows eps2 to; default ``0.1``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     bis = eps2_bisection(p, harmonics, lo=lo, rtol=rtol)
@@ -473,6 +630,22 @@ def fig14_eps2_accuracy(params: DrivelineParams | None = None, harmonics: tuple[
     delta1 max, mean and min are compared with those of N = 6 and with the
     NS of the paper's working model (eps2 = 1e-5 mm), each branch solved at
     the NS frequencies, over the omega_bar range both cover.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N, each at its Table 4 eps2; default ``(6, 8, 10, 12)``.
+    ns_points : int, optional
+        The number of frequencies of the NS sweeps; default ``101``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     w = np.linspace(RANGE[0], RANGE[1], ns_points)

@@ -17,7 +17,21 @@ __all__ = ["fig07_model_sweeps", "fig13_eps2_effect", "contact_loss_eps2", "comp
 
 
 def comparison_grid(omega_bar: tuple[float, float], step: float = 0.005) -> np.ndarray:
-    """The frequencies at which branches are compared (solved there, see :func:`~driveline.studies.branch_values`)."""
+    """The frequencies at which branches are compared (solved there, see :func:`~driveline.studies.branch_values`).
+
+    Parameters
+    ----------
+    omega_bar : tuple[float, float]
+        The omega_bar range (from, to).
+    step : float, optional
+        The omega_bar step; default ``0.005``.
+
+    Returns
+    -------
+    ndarray
+        The frequencies at which branches are compared (solved there, see
+        :func:`~driveline.studies.branch_values`).
+    """
     n = int(round((omega_bar[1] - omega_bar[0]) / step))
     return np.round(np.linspace(omega_bar[0], omega_bar[1], n + 1), 12)
 
@@ -36,6 +50,24 @@ def fig07_model_sweeps(
     ``failures`` frame). Model III uses the paper's eps2 and n; Models I and
     II the paper's sigma_g (or ``sigma`` [1/m]). The models are compared on a
     grid of omega_bar, each branch solved there on every sheet.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+    omega_bar : tuple[float, float], optional
+        The omega_bar range swept (from, to); default ``(0.5, 1.5)``.
+    sigma : float or None, optional
+        sigma_g [1/m] of Models I and II (default the parameters').
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     p = p if sigma is None else p.replace(sigma_g=sigma)
@@ -106,6 +138,27 @@ def contact_loss_eps2(
     sign change in ``bracket``), ``bracket_m`` (final bracket width),
     ``static_estimate_m`` (``F / (k_g ((n-1)/n)^n)`` with F the largest mesh
     force at the lower end), ``force_max_N``, ``failure``.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : tuple[float, ...], optional
+        The frequencies outside the impact band; default ``(0.6, 1.3)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+    n : int or None, optional
+        The order n of Model III (default the parameters').
+    bracket : tuple[float, float], optional
+        The eps2 range [m] bisected; default ``(1e-08, 2.6e-06)``.
+    rtol : float, optional
+        The relative tolerance; default ``0.01``.
+
+    Returns
+    -------
+    DataFrame
+        Smallest eps2 at which delta2_max < b/2 at frequencies outside the impact band.
     """
     p = paper_params(params)
     n = p.n if n is None else n
@@ -152,7 +205,26 @@ def fig13_eps2_effect(
     harmonics: int = 6,
     omega_bar: tuple[float, float] = (0.5, 1.5),
 ) -> Study:
-    """HBM sweeps of Model III for several eps2 [m] (Fig. 13), and where delta2_max < b/2 appears."""
+    """HBM sweeps of Model III for several eps2 [m] (Fig. 13), and where delta2_max < b/2 appears.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    eps2_values : tuple[float, ...], optional
+        The values of eps2 [m] compared; default ``(1e-08, 5e-08, 1e-07)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+    omega_bar : tuple[float, float], optional
+        The omega_bar range swept (from, to); default ``(0.5, 1.5)``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     frames, sweeps = [], {}
     for e in eps2_values:

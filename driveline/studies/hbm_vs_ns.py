@@ -33,6 +33,24 @@ def fig08_hbm_vs_ns(
     the comparison. The timings go to a frame of their own (``timing``),
     which the regression check does not compare: they depend on the machine
     and its load.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+    omega_bar : tuple[float, float], optional
+        The omega_bar range swept (from, to); default ``(0.5, 1.5)``.
+    ns_points : int, optional
+        The number of frequencies of the NS sweeps; default ``101``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     sys_ = Driveline(p)
@@ -102,6 +120,21 @@ def operating_points(params: DrivelineParams | None = None, omega_bars: tuple[fl
 
     The one computation behind Figs 9-12. Returns ``{omega_bar: (ns_result,
     hbm_result)}``; raises ``RuntimeError`` if either does not converge.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : tuple[float, ...], optional
+        The operating points: excitation frequencies over f_N; default ``(0.825, 1.0)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+
+    Returns
+    -------
+    dict[float, tuple]
+        The NS steady state and the HBM solution (Model III) at each operating point.
     """
     p = paper_params(params)
     sys_ = Driveline(p)
@@ -142,7 +175,24 @@ def _spectra(p, omega_bars, harmonics, column, unit) -> pd.DataFrame:
 
 
 def fig09_time_histories(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
-    """delta1(t) and delta2(t), HBM against NS, at single- and double-sided impacts (Fig. 9)."""
+    """delta1(t) and delta2(t), HBM against NS, at single- and double-sided impacts (Fig. 9).
+
+    Parameters
+    ----------
+    params : optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : optional
+        The operating points: excitation frequencies over f_N; default ``(0.825, 1.0)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     th = _time_histories(p, omega_bars, harmonics)
     gaps = {}
@@ -171,7 +221,24 @@ def fig09_time_histories(params=None, omega_bars=(0.825, 1.0), harmonics: int = 
 
 
 def fig10_mesh_force(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
-    """F_gu(t), HBM against NS (Fig. 10), with the peaks the paper quotes (refined between samples)."""
+    """F_gu(t), HBM against NS (Fig. 10), with the peaks the paper quotes (refined between samples).
+
+    Parameters
+    ----------
+    params : optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : optional
+        The operating points: excitation frequencies over f_N; default ``(0.825, 1.0)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     th = _time_histories(p, omega_bars, harmonics)
     pts = operating_points(p, tuple(omega_bars), harmonics)
@@ -226,7 +293,24 @@ def _phase_verdicts(spec: pd.DataFrame, w_single: float, w_double: float, ids: t
 
 
 def fig11_spectra_delta2(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
-    """Harmonic amplitudes and phases of delta2, HBM against NS (Fig. 11)."""
+    """Harmonic amplitudes and phases of delta2, HBM against NS (Fig. 11).
+
+    Parameters
+    ----------
+    params : optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : optional
+        The operating points: excitation frequencies over f_N; default ``(0.825, 1.0)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     spec = _spectra(p, omega_bars, harmonics, "delta2", "m")
     rows = _phase_verdicts(spec, *omega_bars, ("fig11_phase_single", "fig11_phase_double"), "all")
@@ -235,7 +319,24 @@ def fig11_spectra_delta2(params=None, omega_bars=(0.825, 1.0), harmonics: int = 
 
 
 def fig12_spectra_force(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
-    """Harmonic amplitudes and phases of F_gu, HBM against NS (Fig. 12)."""
+    """Harmonic amplitudes and phases of F_gu, HBM against NS (Fig. 12).
+
+    Parameters
+    ----------
+    params : optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : optional
+        The operating points: excitation frequencies over f_N; default ``(0.825, 1.0)``.
+    harmonics : int, optional
+        The number of harmonics N of the harmonic balance; default ``6``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     spec = _spectra(p, omega_bars, harmonics, "F_gu", "N")
     rows = _phase_verdicts(spec, *omega_bars, ("fig12_phase_single", "fig12_phase_double"), "but_first")
@@ -255,6 +356,24 @@ def ns_accuracy(
     The reference (DOP853, ``ref_rtol``) starts from the NS steady state at
     the finest step and is sampled at 200001 points; the errors are relative
     to its extremes of F_gu and delta2.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    omega_bars : tuple[float, ...], optional
+        The operating points: excitation frequencies over f_N; default ``(0.825, 1.0)``.
+    points_per_mode : tuple[int, ...], optional
+        The RK4 steps per contact-mode period compared; default ``(12, 24, 48, 96)``.
+    ref_rtol : float, optional
+        The relative tolerance of the reference (DOP853); default ``1e-11``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     sys_ = Driveline(p)

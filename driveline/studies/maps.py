@@ -39,7 +39,27 @@ def rattle_maps(omega_bar: tuple[float, float, int] = (0.5, 1.5, 41),
                 speed_rpm: tuple[float, float, int] = (600.0, 1800.0, 25),
                 second_amplitude: tuple[float, float, int] = (0.0, 200.0, 11),
                 workers: int | None = None) -> Study:
-    """The two maps, their grids, and our checks on them."""
+    """The two maps, their grids, and our checks on them.
+
+    Parameters
+    ----------
+    omega_bar : tuple[float, float, int], optional
+        The frequency axis of the paper's map, ``(lo, hi, n)``; default ``(0.5, 1.5, 41)``.
+    amplitude : tuple[float, float, int], optional
+        Its torque amplitude axis [N m], ``(lo, hi, n)``; default ``(0.0, 400.0, 17)``.
+    speed_rpm : tuple[float, float, int], optional
+        The engine speed axis [rpm] of the second map, ``(lo, hi, n)``; default ``(600.0, 1800.0, 25)``.
+    second_amplitude : tuple[float, float, int], optional
+        Its torque amplitude axis [N m], ``(lo, hi, n)``; default ``(0.0, 200.0, 11)``.
+    workers : int or None, optional
+        Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     paper = load_assembly(PAPER_FILE)
     w = np.round(np.linspace(*omega_bar[:2], int(omega_bar[2])), 12)
     amps = np.unique(np.r_[np.linspace(*amplitude[:2], int(amplitude[2])), [p[1] for p in OPERATING_POINTS]])

@@ -33,7 +33,20 @@ __all__ = ["sheet_counts", "stability_changes", "grazing_events",
 
 
 def sheet_counts(sw: hbm.HBMSweep, grid: np.ndarray) -> np.ndarray:
-    """How many sheets of the branch exist at each omega_bar of ``grid`` (path intervals bracketing it)."""
+    """How many sheets of the branch exist at each omega_bar of ``grid`` (path intervals bracketing it).
+
+    Parameters
+    ----------
+    sw : hbm.HBMSweep
+        An HBM sweep (a branch).
+    grid : ndarray
+        The omega_bar values.
+
+    Returns
+    -------
+    ndarray
+        How many sheets of the branch exist at each omega_bar of ``grid`` (path intervals bracketing it).
+    """
     w = np.array([q.omega_bar for q in sw.points])
     segs = np.array(sw.segments or [0] * len(w))
     same = segs[:-1] == segs[1:]
@@ -48,6 +61,16 @@ def stability_changes(sw: hbm.HBMSweep) -> pd.DataFrame:
     At the unstable point of each change, the exponent of largest real part
     gives the multiplier mu = exp(s T): near +1 a fold (saddle-node), near -1 a
     period doubling, else a Neimark-Sacker bifurcation (a complex pair).
+
+    Parameters
+    ----------
+    sw : hbm.HBMSweep
+        An HBM sweep (a branch).
+
+    Returns
+    -------
+    DataFrame
+        Every change of Hill stability along the branch, classified by the multiplier that crosses.
     """
     rows = []
     pts = sw.points
@@ -75,6 +98,18 @@ def grazing_events(frame: pd.DataFrame, half_gap: float) -> pd.DataFrame:
     begin or end) or -b/2 (it reaches the back flank: double-sided impacts),
     and ``delta2_max`` crossing +b/2 (contact with the driving flank begins or
     ends).
+
+    Parameters
+    ----------
+    frame : DataFrame
+        A sweep table (one row per point, ``omega_bar`` first).
+    half_gap : float
+        Half the backlash, b/2 [m].
+
+    Returns
+    -------
+    DataFrame
+        Where an extreme of delta2(t) reaches a contact point along the branch.
     """
     rows = []
     for col, level, what in (("delta2_min", half_gap, "delta2_min at +b/2"),
@@ -139,7 +174,20 @@ def _evidence(q: hbm.HBMResult, with_ns: bool = False) -> dict[str, Any]:
 
 
 def natural_failures(params: DrivelineParams, harmonics: tuple[int, ...]) -> pd.DataFrame:
-    """Where the base natural-stepping procedure stops, for each model and N, with the evidence there."""
+    """Where the base natural-stepping procedure stops, for each model and N, with the evidence there.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+    harmonics : tuple[int, ...]
+        The numbers of harmonics N.
+
+    Returns
+    -------
+    DataFrame
+        Where the base natural-stepping procedure stops, for each model and N, with the evidence there.
+    """
     rows = []
     for key, cls in MODELS.items():
         for N in harmonics:
@@ -170,6 +218,18 @@ def reversal(sw: hbm.HBMSweep, every: int = 5) -> dict[str, Any]:
     ``every``-th returning point to the outgoing path (the polyline through
     its points), beside the median step of the outgoing path: distances far
     below the step mean that the path went back over itself.
+
+    Parameters
+    ----------
+    sw : hbm.HBMSweep
+        An HBM sweep (a branch).
+    every : int, optional
+        Compare every this many points; default ``5``.
+
+    Returns
+    -------
+    dict[str, Any]
+        Whether a branch that turned back retraces itself.
     """
     U = np.array([hbm.path_point(q) for q in sw.points])
     i = int(np.argmax(U[:, -1]))
@@ -225,6 +285,24 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
     Model III branch at the same N; for a branch that turns back through the
     start of the range, whether it retraces itself (the folds, sheets and
     events are then those of the path up to where it turned).
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    harmonics : tuple[int, ...], optional
+        The numbers of harmonics N studied; default ``(6, 8, 10, 12)``.
+    figure_harmonics : tuple[int, ...], optional
+        The N whose branches the figure draws; default ``(8, 12)``.
+    workers : int or None, optional
+        Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     grid = np.round(np.linspace(RANGE[0], RANGE[1], 1001), 10)

@@ -15,7 +15,20 @@ __all__ = ["model_summary", "fig02_mesh_force"]
 
 
 def model_summary(params: DrivelineParams | None = None) -> Study:
-    """Natural frequencies, modal damping, the Eq. (3) residual, and the damping readings."""
+    """Natural frequencies, modal damping, the Eq. (3) residual, and the damping readings.
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     sys = Driveline(p)
     f_eng = sys.natural_frequencies(engaged=True)
@@ -50,7 +63,22 @@ def model_summary(params: DrivelineParams | None = None) -> Study:
 
 
 def fig02_mesh_force(params: DrivelineParams | None = None, num: int = 801) -> Study:
-    """The exact backlash force k_g delta(rho) of Eq. (4) over rho in [-2b, 2b]."""
+    """The exact backlash force k_g delta(rho) of Eq. (4) over rho in [-2b, 2b].
+
+    Parameters
+    ----------
+    params : DrivelineParams or None, optional
+        The driveline's parameters; default (None) the paper's
+        (:meth:`~driveline.params.DrivelineParams.paper`).
+    num : int, optional
+        Number of points of the curves; default ``801``.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+    """
     p = paper_params(params)
     rho = np.linspace(-2 * p.b, 2 * p.b, num)
     F = p.k_g * ExactBacklash(b=p.b).delta(rho)

@@ -149,7 +149,18 @@ REGISTRY: tuple[Chapter, ...] = (
 
 
 def chapter(name: str) -> Chapter:
-    """The chapter of a name such as ``"fig07"`` (``ValueError`` listing the valid names)."""
+    """The chapter of a name such as ``"fig07"`` (``ValueError`` listing the valid names).
+
+    Parameters
+    ----------
+    name : str
+        The chapter's short name, such as ``"fig07"``.
+
+    Returns
+    -------
+    Chapter
+        The chapter of a name such as ``"fig07"`` (``ValueError`` listing the valid names).
+    """
     for c in REGISTRY:
         if c.name == name:
             return c
@@ -157,14 +168,26 @@ def chapter(name: str) -> Chapter:
 
 
 def frame() -> pd.DataFrame:
-    """The registry as a table: name, paper, notebook, library, results, tests."""
+    """The registry as a table: name, paper, notebook, library, results, tests.
+
+    Returns
+    -------
+    DataFrame
+        The registry as a table: name, paper, notebook, library, results, tests.
+    """
     return pd.DataFrame([{"name": c.name, "paper": c.paper, "notebook": f"book/{c.notebook}.ipynb",
                           "library": c.function, "results": f"data/results/{c.name}_*.csv",
                           "tests": ", ".join(c.tests)} for c in REGISTRY])
 
 
 def markdown_table() -> str:
-    """The README's table of where each figure comes from."""
+    """The README's table of where each figure comes from.
+
+    Returns
+    -------
+    str
+        The README's table of where each figure comes from.
+    """
     lines = ["| paper | notebook | library | results (`data/results/`) | tests |", "|---|---|---|---|---|"]
     for c in REGISTRY:
         tests = ", ".join(f"`{t}`" for t in c.tests)

@@ -45,6 +45,12 @@ def fig03_unit_steps(
         The curves span theta_r1 in [-half_width, half_width] [m].
     num : int
         Number of points.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     if sigma is None:
         sigma = float(load_paper_table().loc["sigma_fig3", "si_value"])
@@ -112,6 +118,12 @@ def fig04_model3_order(
         default 1e-6 m (1e-3 mm, the largest value of Fig. 5) is our choice.
     n_range : (int, int)
         Even orders from n_range[0] to n_range[1] for Fig. 4b.
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     models = [ModelIII(b=p.b, eps2=eps2, n=n) for n in n_values]
@@ -169,6 +181,12 @@ def fig05_model3_eps2(
         n for Fig. 5).
     eps2_range : (float, float)
         Range of eps2 [m] for Fig. 5b (log-spaced, inside Model III's validity).
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     n = p.n if n is None else n
@@ -245,6 +263,12 @@ def fig06_model_comparison(
         smoothing zones are of comparable width so the differences can be seen.
     eps2, n : optional
         Model III settings; default the paper's (1e-8 m, 20).
+
+    Returns
+    -------
+    Study
+        The study: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     sigmas = sigmas if sigmas is not None else (p.sigma_g, 1e7)
