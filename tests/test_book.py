@@ -13,9 +13,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from prose_math import is_prose, running_words
 
 from driveline import REPO_ROOT
 from driveline.regression import compare_dirs
+from driveline.studies import REGISTRY
 
 pytestmark = pytest.mark.book
 
@@ -85,6 +87,21 @@ def test_figure_chapters_show_a_figure_and_a_claims_table(built):
             assert "reproduced" in text or "differs" in text, f"{name}: no claims table"
 
 
+def test_every_drawing_passes_the_figure_check_on_the_build(built):
+    """The figure check (tests/test_figures.py) on this build's results, its own timings included."""
+    from test_figures import CASES, check_chapter
+
+    problems = [p for c, d in CASES for p in check_chapter(c, d, built / "results")]
+    assert not problems, "\n".join(problems)
+
+
+def test_the_site_serves_every_linked_results_file(built):
+    html = built / "out" / "_build" / "html"
+    for c in REGISTRY:
+        for f in c.result_files:
+            assert (html / "results" / f).exists(), f"{c.notebook}: results/{f} is not in the site"
+
+
 def test_results_regenerate_to_the_committed_reference(built):
     diffs = compare_dirs(built / "results", REPO_ROOT / "data" / "results")
     assert not diffs, "\n".join(f"{k}: {v}" for k, v in diffs.items())
@@ -95,6 +112,7 @@ def test_a_failing_cell_fails_the_build(tmp_path):
     src = tmp_path / "src"
     src.mkdir()
     shutil.copy(BOOK / "_config.yml", src / "_config.yml")
+    shutil.copytree(BOOK / "_ext", src / "_ext")  # the book's own extension, which the configuration loads
     (src / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: broken\n")
     (src / "intro.md").write_text("# Intro\n")
     import nbformat
@@ -147,6 +165,21 @@ c.querySelectorAll('pre, code, script, style, mjx-container, .cell_input, .cell_
 const t = c.textContent;
 return ['\\(', '\\)', '\\[', '\\]', '$$'].filter(s => t.includes(s));
 """
+# the TeX source of every formula MathJax typeset on the page (null when MathJax did not load)
+MATH_SOURCES = """
+const done = arguments[arguments.length - 1];
+if (!window.MathJax || !MathJax.startup || !MathJax.startup.promise) { done(null); return; }
+MathJax.startup.promise.then(() => done(MathJax.startup.document.getMathItemsWithin(document.body).map(m => m.math)),
+                             () => done(null));
+"""
+# the code cells' lines that do not fit their box: [scroll width, box width, the widest line]
+SCROLLING_CODE = """
+return Array.from(document.querySelectorAll('.cell_input pre')).filter(p => p.scrollWidth > p.clientWidth + 1)
+  .map(p => { const lines = p.textContent.split('\\n'); const w = Math.max(...lines.map(l => l.length));
+              return [p.scrollWidth, p.clientWidth, lines.find(l => l.length === w)]; });
+"""
+# the href of every link of the page
+LINKS = "return Array.from(document.links).map(a => a.getAttribute('href'))"
 # the content column's width, and [src, natural width, rendered width] of every figure (2x PNGs)
 FIGURE_WIDTHS = """
 const a = document.querySelector('article.bd-article');
@@ -189,6 +222,16 @@ def test_every_page_in_a_real_browser(built, browser):
         formulas += max(typeset, 0)
         raw = browser.execute_script(RAW_TEX)
         assert not raw, f"{name}: formulas left as raw LaTeX: {raw}"
+        # no prose set as math: the TeX of every typeset formula (tests/prose_math.py)
+        prose = [t for t in browser.execute_async_script(MATH_SOURCES) or [] if is_prose(t)]
+        assert not prose, f"{name}: prose set as math: " + "; ".join(
+            f"{' '.join(t.split())[:100]!r} ({', '.join(running_words(t)[:5])})" for t in prose)
+        # every results file of the chapter (on the report: every claims file) linked
+        hrefs = set(browser.execute_script(LINKS))
+        wanted = ([f"{c.name}_claims.csv" for c in REGISTRY] if name == "report"
+                  else [f for c in REGISTRY if c.notebook == name for f in c.result_files])
+        missing = [f for f in wanted if f"results/{f}" not in hrefs]
+        assert not missing, f"{name}: no download link to {missing}"
         # every figure drawn for the page: not wider than the content, not shrunk below its own size
         content, figs = browser.execute_script(FIGURE_WIDTHS)
         for src, natural, shown in figs:
@@ -204,3 +247,15 @@ def test_every_page_in_a_real_browser(built, browser):
     assert images_seen >= len(drawing) > 10
     assert formulas > 50, f"only {formulas} formulas typeset in the whole book"
     assert (shots / "report.png").stat().st_size > 10_000
+
+
+@pytest.mark.xfail(strict=True, reason="the chapters are thinned in issue 22's notebook part")
+def test_no_chapter_code_line_scrolls_sideways(built, browser):
+    """Every code line of every chapter fits its box (88 columns fit, book/_static/driveline.css)."""
+    html = built / "out" / "_build" / "html"
+    offenders = []
+    for name in _toc_files():
+        browser.get((html / f"{name}.html").as_uri())
+        for scroll, box, line in browser.execute_script(SCROLLING_CODE):
+            offenders.append(f"{name}: {scroll} px in a {box} px box: {line.strip()[:100]}")
+    assert not offenders, "code lines that scroll sideways:\n" + "\n".join(offenders)

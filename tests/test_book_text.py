@@ -50,3 +50,36 @@ def test_an_unpaired_dollar_is_caught():
 def test_the_markdown_has_no_prose_set_as_math(where, text):
     problems = markdown_problems(text)
     assert not problems, f"{where}:\n" + "\n".join(problems)
+
+
+#: the widest code line a chapter may have (the content column holds 88 columns of code, book/_static/driveline.css)
+CODE_COLUMNS = 88
+
+
+def _wide_code_lines(folder=BOOK) -> list[str]:
+    """Every code line of the notebooks of ``folder`` wider than :data:`CODE_COLUMNS`: notebook, cell, line."""
+    out = []
+    for nb in sorted(folder.glob("*.ipynb")):
+        cells = json.loads(nb.read_text())["cells"]
+        for i, c in enumerate(cells):
+            if c["cell_type"] != "code":
+                continue
+            for k, line in enumerate("".join(c["source"]).splitlines(), 1):
+                if len(line) > CODE_COLUMNS:
+                    out.append(f"{nb.name}, cell {i}, line {k}: {len(line)} characters: {line[:60]}...")
+    return out
+
+
+def test_the_width_check_reports_each_offender(tmp_path):
+    import nbformat
+
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_markdown_cell("x" * 200), nbformat.v4.new_code_cell("a = 1\n" + "b" * 89)]
+    nbformat.write(nb, tmp_path / "wide.ipynb")
+    assert _wide_code_lines(tmp_path) == [f"wide.ipynb, cell 1, line 2: 89 characters: {'b' * 60}..."]
+
+
+@pytest.mark.xfail(strict=True, reason="the chapters are thinned in issue 22's notebook part")
+def test_no_chapter_code_line_is_wider_than_the_column():
+    wide = _wide_code_lines()
+    assert not wide, f"{len(wide)} code lines wider than {CODE_COLUMNS} characters:\n" + "\n".join(wide)

@@ -242,7 +242,7 @@ def test_the_figure_hatches_failed_points():
     assert len(hatched) == 2
     x0, y0 = hatched[0].get_xy()
     assert x0 < frame.loc[3, "omega_bar"] < x0 + hatched[0].get_width()
-    assert "failed (no steady state)" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "failed (no steady state)" in [t.get_text() for leg in fig.legends for t in leg.get_texts()]
 
 
 @pytest.mark.processes
