@@ -337,6 +337,11 @@ def pseudo_arclength(
         there (status 4, the string appended to the message), None goes on
         (:mod:`driveline.folds` stops at a number of cusps, or to renew the
         normalisation of its null vector).
+
+    Returns
+    -------
+    ContinuationPath
+        The path: its points, tangents, steps and how it ended.
     """
     lo, hi = span
     direction = 1.0 if hi > lo else -1.0

@@ -22,7 +22,7 @@ module                      drawings (each named as the study it draws)
 Plotting never computes and reads nothing: a drawing takes a study (or a
 table) and draws it. The registry (:data:`driveline.studies.REGISTRY`) names
 each chapter's drawings beside its study; :func:`drawing` resolves such a
-name. The style and the page fitting are in :mod:`driveline.plotting._style`.
+name. The style and the page fitting are in ``driveline.plotting._style``.
 """
 
 from __future__ import annotations
@@ -89,7 +89,18 @@ __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the
 
 
 def drawing(name: str) -> Callable:
-    """The drawing function of a registry name such as ``"hbm_sweeps.fig07_model_sweeps"``."""
+    """The drawing function of a registry name such as ``"hbm_sweeps.fig07_model_sweeps"``.
+
+    Parameters
+    ----------
+    name : str
+        ``"<module>.<drawing>"``, as the registry names it.
+
+    Returns
+    -------
+    Callable
+        The drawing function of a registry name such as ``"hbm_sweeps.fig07_model_sweeps"``.
+    """
     mod, _, fn = name.partition(".")
     known = {m.__name__.rsplit(".", 1)[-1]: m for m in MODULES}
     if mod not in known or fn not in known[mod].__all__:

@@ -23,10 +23,10 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from ..claims import STATUS_COLOURS
-from ..tables import table
+from ..tables import noted_table
 
-__all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "use_book_style", "fit_page", "for_the_page",
-           "show_claims", "sweep_lines", "band_lines"]
+__all__ = ["MM", "PAGE_WIDTH", "DPI", "COLORS", "STYLES", "LEGEND_PLACES", "use_book_style", "fit_page",
+           "for_the_page", "show_claims", "sweep_lines", "band_lines", "legend", "place_legends"]
 
 MM = 1e3  # m -> mm
 
@@ -38,6 +38,11 @@ DPI = 110
 COLORS = {"I": "tab:blue", "II": "black", "III": "tab:red", "exact": "0.6"}
 
 STYLES = {"I": ":", "II": "--", "III": "-."}
+
+#: where :func:`legend` tries a legend, in this order, inside its axes
+LEGEND_PLACES = ("upper right", "upper left", "lower left", "lower right", "center left", "center right",
+                 "upper center", "lower center", "center")
+
 
 def use_book_style() -> None:
     """Matplotlib settings shared by every figure of the book."""
@@ -70,6 +75,18 @@ def fit_page(fig: Figure, width: float = PAGE_WIDTH) -> Figure:
 
     The height shrinks by the fourth root of the width's factor (and not
     below 2.8 in), so panels keep room for their labels; the layout is redone.
+
+    Parameters
+    ----------
+    fig : Figure
+        The figure.
+    width : float, optional
+        The page's content width [in]; default ``6.0``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
     """
     w, h = fig.get_size_inches()
     if w > width * 1.001:
@@ -79,12 +96,72 @@ def fit_page(fig: Figure, width: float = PAGE_WIDTH) -> Figure:
         _relayout(fig)
     # the saved image is the tight box of everything drawn (a legend outside the axes widens it)
     for _ in range(3):
+        if isinstance(fig.get_layout_engine(), matplotlib.layout_engine.ConstrainedLayoutEngine):
+            fig.draw_without_rendering()  # a constrained layout is done at draw time
         tight = fig.get_tightbbox(fig.canvas.get_renderer()).width
         if tight <= width * 1.001:
             break
         w, h = fig.get_size_inches()
         fig.set_size_inches(w - (tight - width) - 0.02, h)
         _relayout(fig)
+    place_legends(fig)
+    return fig
+
+
+def legend(ax, *args, places: tuple[str, ...] = LEGEND_PLACES, **kwargs):
+    """An axes legend placed where it covers no data and no text, once the figure has its final size.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes whose entries the legend shows.
+    *args, **kwargs
+        What :meth:`matplotlib.axes.Axes.legend` takes (not ``loc``).
+    places : tuple of str
+        The locations to try, in order (:data:`LEGEND_PLACES`); :func:`place_legends`
+        (called by :func:`fit_page`) keeps the first where the legend covers
+        nothing, else the one where it covers least.
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+    """
+    leg = ax.legend(*args, loc=places[0], **kwargs)
+    leg._driveline_places = tuple(places)
+    return leg
+
+
+def place_legends(fig: Figure) -> Figure:
+    """Move every legend made by :func:`legend` to the first of its places where it covers nothing.
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        A laid-out figure (its size and layout final).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        ``fig``, its legends moved.
+    """
+    from .check import legend_clashes
+
+    legends = [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    legends = [leg for leg in legends if getattr(leg, "_driveline_places", None)]
+    if not legends:
+        return fig
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    for leg in legends:
+        best = None
+        for place in leg._driveline_places:
+            leg.set_loc(place)
+            n = legend_clashes(leg, fig, renderer)
+            if best is None or n < best[0]:
+                best = (n, place)
+            if n == 0:
+                break
+        leg.set_loc(best[1])
     return fig
 
 def _relayout(fig: Figure) -> None:
@@ -108,18 +185,45 @@ def _fit_titles(fig: Figure, smallest: float = 7.5) -> None:
                 t.set_text(text[:cut] + "\n" + text[cut + 1:])
 
 def for_the_page(fn):
-    """Decorate a drawing function: its figure fitted to the page (:func:`fit_page`)."""
+    """Decorate a drawing function: its figure fitted to the page (:func:`fit_page`).
+
+    Parameters
+    ----------
+    fn
+        A drawing function returning a figure.
+
+    Returns
+    -------
+    object
+        The drawing function, its figure fitted to the page.
+    """
     @functools.wraps(fn)
     def wrapper(*args, **kwargs):
         return fit_page(fn(*args, **kwargs))
     return wrapper
 
 def show_claims(claims: pd.DataFrame):
-    """The "paper vs this book" table, with the status coloured."""
+    """The "paper vs this book" table: where, statement, paper, ours and the status (coloured) as columns,
+    the tolerance and the note in a row of their own below each claim (collapsed when long).
+
+    Parameters
+    ----------
+    claims : DataFrame
+        A study's claims (``driveline.studies.Study.claims``): columns
+        ``where``, ``statement``, ``paper``, ``ours``, ``tolerance``,
+        ``status`` and ``note``.
+
+    Returns
+    -------
+    driveline.tables.NotedTable
+        An object a notebook shows as an HTML table.
+    """
     colours = STATUS_COLOURS
-    cols = ["where", "statement", "paper", "ours", "tolerance", "status", "note"]
-    t = claims[cols].astype(str).replace({"nan": "", "None": ""})
-    return table(t, colours={"status": colours}, max_columns=len(cols))
+    t = claims.reindex(columns=["where", "statement", "paper", "ours", "tolerance", "status", "note"])
+    t = t.astype(str).replace({"nan": "", "None": ""})
+    return noted_table(t, ["where", "statement", "paper", "ours", "status"], notes=["tolerance", "note"],
+                       colours={"status": colours})
+
 
 def sweep_lines(ax, df: pd.DataFrame, col: str, color, ls, label=None, scale=MM) -> None:
     """One sweep column against omega_bar; unstable stretches thin and dotted, gaps left open."""

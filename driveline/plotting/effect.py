@@ -20,21 +20,26 @@ from ._style import (
 __all__ = ['exact_reference', 'smoothing_convergence', 'smoothing_effect']
 
 
-def _slope_label(ax, x, y, order, color):
-    ok = np.isfinite(y) & (y > 0)
-    if ok.sum() >= 2:
-        i = np.nonzero(ok)[0][len(np.nonzero(ok)[0]) // 2]
-        ax.annotate(f"order {order:.2f}", (x[i], y[i]), textcoords="offset points", xytext=(6, -12),
-                    fontsize=7, color=color)
-
-
 @for_the_page
 def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figure:
     """The exact backlash swept up (line) and down (markers): delta2 and F_gu extremes against omega_bar;
-    ``smoothed``, a sweep table, is drawn beneath it (broad grey) when given."""
+    ``smoothed``, a sweep table, is drawn beneath it (broad grey) when given.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+    smoothed : DataFrame or None, optional
+        A sweep table drawn beneath (broad grey), labelled by its ``case``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.4))
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(12, 4.4), layout="constrained")
     for ax, cols, scale, unit in ((a, ("delta2_max", "delta2_mean", "delta2_min"), MM, "mm"),
                                   (bx, ("force_max", "force_min"), 1.0, "N")):
         if smoothed is not None:
@@ -48,21 +53,35 @@ def exact_reference(study: Study, smoothed: pd.DataFrame | None = None) -> Figur
                     label="exact, down" if j == 0 else None)
         ax.set_xlabel(r"$\bar\omega$")
         ax.set_ylabel(("$\\delta_2$ max, mean, min" if unit == "mm" else "$F_{gu}$ max, min") + f" [{unit}]")
-        ax.legend(fontsize=8, loc="lower left" if unit == "mm" else "upper left")
     band_lines(a, study.settings["b_m"])
-    a.set_title("(a) relative displacement of the unloaded gears", fontsize=10)
+    a.set_title("(a) unloaded gears' relative displacement", fontsize=10)
     bx.set_title("(b) mesh force", fontsize=10)
-    fig.tight_layout()
+    # one legend for both, below them: the extremes fill every corner of each panel
+    fig.legend(*a.get_legend_handles_labels(), loc="outside lower center", ncol=3, fontsize=8)
     return fig
 
 
 @for_the_page
 def smoothing_convergence(study: Study) -> Figure:
     """(a) Model III's NS error against eps2, (b) Models I, II's against 1/sigma_g, log-log, with the
-    observed orders."""
+    observed orders.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     ns, orders = study.frames["ns"], study.frames["orders"]
-    fig, axes = plt.subplots(1, 2, figsize=(10.5, 4.3))
+    # (a) and (b) side by side, their legends in a row of their own below
+    fig = plt.figure(figsize=(6, 5.4), layout="constrained")
+    gs = fig.add_gridspec(2, 2, height_ratios=(3.2, 1.0))
+    axes, keys = [fig.add_subplot(gs[0, 0]), fig.add_subplot(gs[0, 1])], fig.add_subplot(gs[1, :])
     marks = {w: m for w, m in zip(sorted(ns["omega_bar"].unique()), ("o", "s", "^", "v"))}
     for ax, models, xl in ((axes[0], ("III",), r"$\varepsilon_2$ [mm]"),
                            (axes[1], ("I", "II"), r"$1/\sigma_g$ [mm]")):
@@ -71,17 +90,18 @@ def smoothing_convergence(study: Study) -> Figure:
                 d = ns[(ns["model"] == m) & (ns["omega_bar"] == w)].sort_values("value")
                 x = (d["value"] if m == "III" else 1.0 / d["value"]).to_numpy() * MM
                 y = d["err_delta2_min"].to_numpy()
-                ax.loglog(x, y, marker=mk, ms=4, color=COLORS[m], ls=STYLES[m],
-                          label=f"Model {m}, $\\bar\\omega$ = {w:g}")
+                # the observed order in the legend (labels on the lines would collide where they crowd)
                 o = orders[(orders["model"] == m) & (orders["omega_bar"] == w)]["order_delta2_min"]
-                if len(o):
-                    _slope_label(ax, x, y, float(o.iloc[0]), COLORS[m])
+                order = f", order {float(o.iloc[0]):.2f}" if len(o) else ""
+                ax.loglog(x, y, marker=mk, ms=4, color=COLORS[m], ls=STYLES[m],
+                          label=f"({'a' if m == 'III' else 'b'}) Model {m}, $\\bar\\omega$ = {w:g}{order}")
         ax.set_xlabel(xl)
         ax.set_ylabel(r"$|\delta_{2,\min} - \delta_{2,\min}^{exact}|$ / (b/2)")
-        ax.legend(fontsize=7)
-    axes[0].set_title("(a) NS of Model III as $\\varepsilon_2 \\to 0$", fontsize=10)
-    axes[1].set_title("(b) NS of Models I, II as $\\sigma_g \\to \\infty$", fontsize=10)
-    fig.tight_layout()
+    axes[0].set_title("(a) NS, Model III," "\n" r"$\varepsilon_2 \to 0$", fontsize=10)
+    axes[1].set_title("(b) NS, Models I, II," "\n" r"$\sigma_g \to \infty$", fontsize=10)
+    keys.axis("off")
+    entries = [h for ax in axes for h in zip(*ax.get_legend_handles_labels())]
+    keys.legend([h for h, _ in entries], [lab for _, lab in entries], loc="center", fontsize=7, ncol=2)
     return fig
 
 
@@ -89,11 +109,27 @@ def smoothing_convergence(study: Study) -> Figure:
 def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: float = 0.01) -> Figure:
     """(a) Accuracy against cost: the largest error of the delta2 and F_gu peaks of every setting and
     method against its sweep's time (``timing``, this run's), the cheapest within ``limit`` of the
-    peaks and the band edges ringed; (b) the error along omega_bar for Model III at the paper's eps2."""
+    peaks and the band edges ringed; (b) the error along omega_bar for Model III at the paper's eps2.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+    timing : DataFrame or None, optional
+        The time of each sweep (default the study's own ``timing`` frame).
+    limit : float, optional
+        The relative error the cheapest setting must stay within; default ``0.01``.
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     acc, prof = study.frames["accuracy"], study.frames["profiles"]
     tim = timing if timing is not None else study.frames.get("timing")
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(13, 4.8), gridspec_kw={"width_ratios": [1.15, 1]})
+    # stacked, each legend beside its panel: the points and the curves fill the panels
+    fig, (a, bx) = plt.subplots(2, 1, figsize=(6, 7.4), layout="constrained")
     d = acc.merge(tim, on=["model", "setting", "value", "method"]) if tim is not None else acc.assign(seconds=np.nan)
     mk = {"NS": "s"}
     for r in d.itertuples():
@@ -110,13 +146,13 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     if len(good) and good["seconds"].notna().any():
         g = good.loc[good["seconds"].idxmin()]
         a.plot(g["seconds"], g["err_peaks"], "o", ms=14, mfc="none", color="tab:green")
-        a.annotate(f"cheapest within {limit:.0%}: {g['method']}, Model {g['model']} "
-                   f"({g['setting']} {g['value']:g})", (g["seconds"], g["err_peaks"]),
-                   textcoords="offset points", xytext=(-10, -22), fontsize=7, ha="center", color="tab:green")
+        a.plot([], [], "o", ms=9, mfc="none", color="tab:green",
+               label=f"cheapest within {limit:.0%}:\n{g['method']}, Model {g['model']}\n"
+                     f"({g['setting']} {g['value']:g})")
     a.set_xlabel("time of the sweep [s] (this machine, this run)")
     a.set_ylabel(r"largest error of the $\delta_2$, $F_{gu}$ peaks (relative)")
     a.set_title("(a) accuracy against cost, against the exact solution", fontsize=10)
-    a.legend(fontsize=7, ncol=2, loc="lower left")
+    a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     p = prof[(prof["model"] == "III") & (prof["setting"] == "eps2") & np.isclose(prof["value"], 1e-8)]
     styles = {"NS": ("tab:red", "-"), "HBM N=6": ("tab:blue", "-"), "HBM N=12": ("tab:blue", "--")}
     floor = 1e-6  # errors below it (outside the impact band every method is near exact) drawn on it
@@ -131,6 +167,5 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     bx.set_ylabel("error against the exact solution (relative)")
     bx.set_ylim(floor * 0.7, 3)
     bx.set_title(r"(b) Model III at the paper's $\varepsilon_2$ = 1e-5 mm", fontsize=10)
-    bx.legend(fontsize=7, ncol=1, loc="center right")
-    fig.tight_layout()
+    bx.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     return fig

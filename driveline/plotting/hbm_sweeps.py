@@ -12,6 +12,7 @@ from ._style import (
     STYLES,
     band_lines,
     for_the_page,
+    legend,
     sweep_lines,
     use_book_style,
 )
@@ -21,7 +22,18 @@ __all__ = ['fig07_model_sweeps', 'fig13_eps2_effect']
 
 @for_the_page
 def fig07_model_sweeps(study: Study) -> Figure:
-    """Fig. 7: delta2 max/mean/min against omega_bar for Models I, II, III."""
+    """Fig. 7: delta2 max/mean/min against omega_bar for Models I, II, III.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -34,17 +46,28 @@ def fig07_model_sweeps(study: Study) -> Figure:
     ax.set_ylabel(r"$\delta_2$ max, mean, min [mm]")
     ax.set_title(f"HBM, N = {study.settings['harmonics']} (thin dotted: unstable by Hill's method)",
                  fontsize=10)
-    ax.legend(loc="lower left")
+    legend(ax)
     fig.tight_layout()
     return fig
 
 
 @for_the_page
 def fig13_eps2_effect(study: Study) -> Figure:
-    """Fig. 13: (a) delta2 max/mean/min and (b) RMS for several eps2."""
+    """Fig. 13: (a) delta2 max/mean/min and (b) RMS for several eps2.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
-    fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, (a, bx) = plt.subplots(1, 2, figsize=(11, 4.2), layout="constrained")
     colors = ["tab:blue", "tab:red", "black"]
     styles = ["-", ":", "--"]
     for e, c, ls in zip(df["eps2_m"].unique(), colors, styles):
@@ -59,6 +82,6 @@ def fig13_eps2_effect(study: Study) -> Figure:
     for ax in (a, bx):
         ax.set_xlabel(r"$\bar\omega$")
         ax.set_ylabel("[mm]")
-    a.legend(loc="lower left")
-    fig.tight_layout()
+    # below the panels: neither has an empty corner
+    fig.legend(*bx.get_legend_handles_labels(), loc="outside lower center", ncol=3)
     return fig

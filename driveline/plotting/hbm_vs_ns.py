@@ -11,6 +11,7 @@ from ._style import (
     MM,
     band_lines,
     for_the_page,
+    legend,
     sweep_lines,
     use_book_style,
 )
@@ -33,7 +34,7 @@ def _pair_panels(study: Study, cols: list[tuple[str, str, str, float]], ylabel_u
             ax.set_ylabel(f"{name} [{ylabel_units[i]}]")
             ax.set_title(rf"$\bar\omega$ = {w}", fontsize=10)
         axes[-1, j].set_xlabel("t [ms]")
-    axes[0, 0].legend(loc="best")
+    legend(axes[0, 0])
     fig.tight_layout()
     return fig
 
@@ -56,14 +57,25 @@ def _spectrum_panels(study: Study, name: str, unit: str, scale: float) -> Figure
         axes[1, j].set_ylabel("phase [rad]")
         axes[1, j].set_xlabel("harmonic")
         axes[1, j].set_ylim(-np.pi * 1.05, np.pi * 1.05)
-    axes[0, 0].legend()
+    legend(axes[0, 0])
     fig.tight_layout()
     return fig
 
 
 @for_the_page
 def fig08_hbm_vs_ns(study: Study) -> Figure:
-    """Fig. 8: delta2 max/mean/min, HBM against NS (up and down)."""
+    """Fig. 8: delta2 max/mean/min, HBM against NS (up and down).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     df = study.frames["sweep"]
     fig, ax = plt.subplots(figsize=(8, 4.5))
@@ -81,14 +93,25 @@ def fig08_hbm_vs_ns(study: Study) -> Figure:
     ax.set_xlabel(r"$\bar\omega$")
     ax.set_ylabel(r"$\delta_2$ max, mean, min [mm]")
     ax.set_title("Harmonic balance (Model III) against numerical simulation", fontsize=10)
-    ax.legend(loc="lower left")
+    legend(ax)
     fig.tight_layout()
     return fig
 
 
 @for_the_page
 def fig09_time_histories(study: Study) -> Figure:
-    """Fig. 9: delta1(t) and delta2(t), NS (solid) against HBM (dashed)."""
+    """Fig. 9: delta1(t) and delta2(t), NS (solid) against HBM (dashed).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     fig = _pair_panels(study, [("delta1_ns_rad", "delta1_hbm_rad", r"$\delta_1$", 1.0),
                                ("delta2_ns_m", "delta2_hbm_m", r"$\delta_2$", MM)], ["rad", "mm"])
     b2 = 0.5 * study.settings["b_m"] * MM
@@ -100,25 +123,69 @@ def fig09_time_histories(study: Study) -> Figure:
 
 @for_the_page
 def fig10_mesh_force(study: Study) -> Figure:
-    """Fig. 10: F_gu(t), NS (solid) against HBM (dashed)."""
+    """Fig. 10: F_gu(t), NS (solid) against HBM (dashed).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     return _pair_panels(study, [("F_ns_N", "F_hbm_N", r"$F_{gu}$", 1.0)], ["N"])
 
 
 @for_the_page
 def fig11_spectra_delta2(study: Study) -> Figure:
-    """Fig. 11: harmonics of delta2, NS against HBM."""
+    """Fig. 11: harmonics of delta2, NS against HBM.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     return _spectrum_panels(study, r"$\delta_2$", "mm", MM)
 
 
 @for_the_page
 def fig12_spectra_force(study: Study) -> Figure:
-    """Fig. 12: harmonics of F_gu, NS against HBM."""
+    """Fig. 12: harmonics of F_gu, NS against HBM.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     return _spectrum_panels(study, r"$F_{gu}$", "N", 1.0)
 
 
 @for_the_page
 def ns_accuracy(study: Study) -> Figure:
-    """Relative error of the NS extremes against the step (points per contact-mode period)."""
+    """Relative error of the NS extremes against the step (points per contact-mode period).
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure, fitted to the page (:func:`~driveline.plotting.fit_page`).
+    """
     use_book_style()
     tab = study.frames["refinement"]
     fig, ax = plt.subplots(figsize=(6, 4))
@@ -132,6 +199,6 @@ def ns_accuracy(study: Study) -> Figure:
                 textcoords="offset points", fontsize=8)
     ax.set_xlabel("RK4 steps per period of the 4.2 kHz contact mode")
     ax.set_ylabel("|relative error|")
-    ax.legend(fontsize=7)
+    legend(ax, fontsize=7)
     fig.tight_layout()
     return fig
