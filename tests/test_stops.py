@@ -93,7 +93,7 @@ def test_bad_arguments(p):
     with pytest.raises(ValueError, match="procedure must be a natural-stepping Procedure"):
         stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, arc)
     with pytest.raises(ValueError, match="variants must be model keys"):
-        stops.stop_mechanisms.uncached(p, variants=("IV",), exact_grazing=pd.DataFrame(columns=["omega_bar"]))
+        stops.stop_mechanisms.uncached(p, variants=("IV",))
     with pytest.raises(ValueError, match="refinements must be a tuple of integers >= 2, got"):
         stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, refinements=(1,))
 

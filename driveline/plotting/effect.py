@@ -116,7 +116,8 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     study : Study
         The study to draw, as its chapter computed it (or rebuilt from its results files).
     timing : DataFrame or None, optional
-        The time of each sweep (default the study's own ``timing`` frame).
+        The time of each sweep (default the study's ``cost`` frame: the timings of the run that
+        wrote the results, with its machine; else its ``timing`` frame).
     limit : float, optional
         The relative error the cheapest setting must stay within; default ``0.01``.
 
@@ -127,7 +128,10 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
     """
     use_book_style()
     acc, prof = study.frames["accuracy"], study.frames["profiles"]
-    tim = timing if timing is not None else study.frames.get("timing")
+    tim = timing if timing is not None else study.frames.get("cost", study.frames.get("timing"))
+    machine = str(tim["machine"].iloc[0]) if tim is not None and "machine" in tim and len(tim) else "this machine"
+    if tim is not None:
+        tim = tim[["model", "setting", "value", "method", "seconds"]]
     # stacked, each legend beside its panel: the points and the curves fill the panels
     fig, (a, bx) = plt.subplots(2, 1, figsize=(6, 7.4), layout="constrained")
     d = acc.merge(tim, on=["model", "setting", "value", "method"]) if tim is not None else acc.assign(seconds=np.nan)
@@ -149,7 +153,7 @@ def smoothing_effect(study: Study, timing: pd.DataFrame | None = None, limit: fl
         a.plot([], [], "o", ms=9, mfc="none", color="tab:green",
                label=f"cheapest within {limit:.0%}:\n{g['method']}, Model {g['model']}\n"
                      f"({g['setting']} {g['value']:g})")
-    a.set_xlabel("time of the sweep [s] (this machine, this run)")
+    a.set_xlabel(f"time of the sweep [s] ({machine})")
     a.set_ylabel(r"largest error of the $\delta_2$, $F_{gu}$ peaks (relative)")
     a.set_title("(a) accuracy against cost, against the exact solution", fontsize=10)
     a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))

@@ -13,7 +13,7 @@ Units in every frame: SI; new tables carry the unit in the column name
 (``rho_m``, ``F_N``), sweep tables in ``attrs["units"]``.
 """
 
-from ._base import BranchGap, Study, branch_gap, branch_values, crossings, impact_bands
+from ._base import BranchGap, Study, branch_gap, branch_values, crossings, impact_bands, read_study
 from .cusps import fold_curves, fold_cusps
 from .effect import SETTINGS, exact_reference, observed_order, smoothing_convergence, smoothing_effect
 from .feasibility_study import (
@@ -48,7 +48,7 @@ from .smoothing import fig03_unit_steps, fig04_model3_order, fig05_model3_eps2, 
 from .unsmoothed import fold_origins, hbm_without_smoothing
 
 __all__ = [
-    "Study", "BranchGap", "branch_gap", "branch_values", "crossings", "impact_bands",
+    "Study", "read_study", "BranchGap", "branch_gap", "branch_values", "crossings", "impact_bands",
     "REGISTRY", "Chapter", "chapter",
     "model_summary", "fig02_mesh_force",
     "fig03_unit_steps", "fig04_model3_order", "fig05_model3_eps2", "fig06_model_comparison",

@@ -16,7 +16,9 @@ restart, only in the ways of this module:
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Iterable, Sequence
 
 import numpy as np
@@ -26,7 +28,7 @@ from ..hbm import HBMSweep
 from ..params import DrivelineParams
 from ..paths import results_path
 
-__all__ = ["Study", "paper_params", "sweep_frame", "require", "crossings", "impact_bands",
+__all__ = ["Study", "read_study", "paper_params", "sweep_frame", "require", "crossings", "impact_bands",
            "branch_values", "BranchGap", "branch_gap"]
 
 
@@ -62,7 +64,15 @@ class Study:
         return out
 
     def write(self) -> list[str]:
-        """Write every frame and the claims to ``data/results/``; return the paths."""
+        """Write every frame and the claims to ``data/results/``, and the settings to
+        ``<name>_settings.json`` (so that a figure can be redrawn from the files alone:
+        :func:`read_study`); return the paths.
+
+        Returns
+        -------
+        list of str
+            The files written.
+        """
         paths = []
         for key, fname in self.files().items():
             frame = self.claims if key == "claims" else self.frames[key]
@@ -71,7 +81,54 @@ class Study:
             frame.to_csv(tmp, index=False, float_format="%.10g")
             tmp.replace(path)
             paths.append(str(path))
+        path = results_path(f"{self.name}_settings.json")
+        tmp = path.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(_plain(self.settings), indent=1, sort_keys=True) + "\n")
+        tmp.replace(path)
+        paths.append(str(path))
         return paths
+
+
+def _plain(value: Any) -> Any:
+    """``value`` as JSON's types (numpy scalars and arrays, tuples and paths converted; anything else as text)."""
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return [_plain(v) for v in value]
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else str(float(value))
+    if value is None or isinstance(value, str):
+        return value
+    return str(value)
+
+
+def read_study(name: str, results: tuple[str, ...], folder: str | Path | None = None) -> Study:
+    """A study as :meth:`Study.write` left it: its frames, claims and settings read back from ``folder``.
+
+    Parameters
+    ----------
+    name : str
+        The study's name (the files' prefix).
+    results : tuple of str
+        The frame keys to read (a frame whose file is missing is left out).
+    folder : path, optional
+        Default ``data/results/``.
+
+    Returns
+    -------
+    Study
+        Without ``objects`` (solver results are never written).
+    """
+    folder = Path(folder) if folder is not None else results_path("x").parent
+    frames = {k: pd.read_csv(folder / f"{name}_{k}.csv") for k in results if (folder / f"{name}_{k}.csv").exists()}
+    claims = pd.read_csv(folder / f"{name}_claims.csv", keep_default_na=False)
+    sfile = folder / f"{name}_settings.json"
+    settings = json.loads(sfile.read_text()) if sfile.exists() else {}
+    return Study(name, frames, claims, settings)
 
 
 def paper_params(params: DrivelineParams | None) -> DrivelineParams:
