@@ -126,7 +126,22 @@ def tangent(Ju: NDArray, Jl: NDArray, prev: NDArray) -> NDArray:
 
 def orientation(Ju: NDArray, Jl: NDArray, t: NDArray) -> float:
     """The sign of ``det [[dr/du, dr/dlam], [t]]``: constant along a regular branch for a tangent that
-    keeps its direction of travel, folds included (where ``t``'s lam component changes sign)."""
+    keeps its direction of travel, folds included (where ``t``'s lam component changes sign).
+
+    Parameters
+    ----------
+    Ju : ndarray, shape (n, n)
+        The residual's Jacobian in the unknowns.
+    Jl : ndarray, shape (n,)
+        Its derivative in the parameter.
+    t : ndarray, shape (n + 1,)
+        The tangent (unknowns, then parameter).
+
+    Returns
+    -------
+    float
+        +1.0 or -1.0 (0.0 where the bordered matrix is singular).
+    """
     n = Ju.shape[0]
     A = np.empty((n + 1, n + 1))
     A[:n, :n] = Ju

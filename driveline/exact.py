@@ -835,6 +835,13 @@ class ShootingProblem:
     ``domega_bar``). A callable of the continuation's kind: ``(r, dr/du,
     dr/domega_bar)``; the last period map is kept, so that the orbit a
     continuation accepts is not integrated again.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        A system whose nonlinear elements have piecewise-linear laws.
+    max_events : int
+        The most events (contacts made or lost) one period may hold.
     """
 
     def __init__(self, system: MechanicalSystem, max_events: int = 2000) -> None:

@@ -193,6 +193,11 @@ def fold_start(fun: Fun2, u: NDArray, lam: float, mu: float, normal: NDArray | N
         Newton's tolerance on ``||G||`` and iterations.
     fd_step : float
         See :class:`FoldSystem`.
+
+    Returns
+    -------
+    FoldPoint
+        The converged fold (its ``success`` says whether Newton converged).
     """
     u = np.asarray(u, dtype=float).ravel()
     lam, mu = _v.real("lam", lam), _v.real("mu", mu)

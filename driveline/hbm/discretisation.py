@@ -58,7 +58,18 @@ AFT = ("auto", "sampled", "exact")
 
 
 def piecewise_linear(system: MechanicalSystem) -> bool:
-    """True when every nonlinear element of the system has a piecewise-linear law (``law.pieces()``)."""
+    """True when every nonlinear element of the system has a piecewise-linear law (``law.pieces()``).
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system.
+
+    Returns
+    -------
+    bool
+        Whether the analytical projection applies (False for a linear system).
+    """
     if not system.elements:
         return False
     for e in system.elements:

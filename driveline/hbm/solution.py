@@ -248,6 +248,27 @@ def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float,
     coefficients); with ``history``, its ``history`` lists the scaled residual
     norm at the start and after every iteration, its ``damping`` the step
     fraction each iteration accepted.
+
+    Parameters
+    ----------
+    hb : HarmonicBalance
+        The discretisation.
+    omega_bar : float
+        The frequency ratio.
+    guess : ndarray
+        Fourier coefficients (physical units), shape ``(ndof, 2N + 1)``.
+    tol : float
+        Tolerance on the scaled residual's norm.
+    max_iter : int
+        Newton iterations at most.
+    history : bool, optional
+        Record the residual norm and damping of every iteration.
+
+    Returns
+    -------
+    NewtonResult
+        ``x`` (scaled unknowns), ``success``, ``iterations``, ``residual``
+        and, with ``history``, ``history`` and ``damping``.
     """
     fun = hb.scaled(omega_bar=omega_bar)
     return newton(lambda u, jac=True: fun(u, 1.0, jac)[:2], np.asarray(guess, float).ravel() / hb.scale,

@@ -363,6 +363,15 @@ class GrazingStep:
     after ``measure / rate`` of arclength, and the next step is at most
     ``fraction`` of it. Within ``floor`` of a grazing the step is ``3 floor``,
     so the path steps across it instead of approaching it forever.
+
+    Parameters
+    ----------
+    hb : HarmonicBalance
+        The discretisation of the exact projection.
+    fraction : float
+        The share of the predicted distance to the next grazing a step may take.
+    floor : float
+        The distance (relative measure) within which a grazing counts as reached.
     """
 
     def __init__(self, hb: HarmonicBalance, fraction: float = 0.9, floor: float = 1e-7) -> None:
@@ -661,7 +670,18 @@ def locate_folds(sw: HBMSweep, tol: float = 1e-12, max_bisections: int = 60) -> 
 
 def unstable_counts(sw: HBMSweep) -> NDArray[np.int64]:
     """The number of unstable Floquet multipliers (Hill) at every point of a sweep, evaluating Hill's
-    stability where a point has none yet (so a change inside an unstable stretch shows too)."""
+    stability where a point has none yet (so a change inside an unstable stretch shows too).
+
+    Parameters
+    ----------
+    sw : HBMSweep
+        A sweep (its points gain their multipliers where they had none).
+
+    Returns
+    -------
+    ndarray of int
+        The count at every point, in the sweep's order.
+    """
     out = np.empty(len(sw.points), dtype=np.int64)
     for i, q in enumerate(sw.points):
         if q.multipliers is None:
@@ -681,6 +701,15 @@ def stability_changes(sw: HBMSweep, tol: float = 1e-8, max_bisections: int = 40)
     (saddle-node), near -1 a period doubling, else a Neimark-Sacker
     bifurcation (a complex pair). Changes inside unstable stretches (1 -> 2)
     are found as well as changes of stability.
+
+    Parameters
+    ----------
+    sw : HBMSweep
+        A sweep with its system (``sw.system``).
+    tol : float
+        The bisection's width in arclength at which it stops.
+    max_bisections : int
+        Bisections at most per change.
 
     Returns
     -------
