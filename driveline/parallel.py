@@ -34,7 +34,7 @@ from typing import Any, Callable, Iterable, Iterator, Sequence
 
 from . import _validate as _v
 
-__all__ = ["workers", "local_executor", "dask_executor", "run", "SchedulerUnreachable"]
+__all__ = ["workers", "blas_threads", "local_executor", "dask_executor", "run", "SchedulerUnreachable"]
 
 #: seconds :func:`dask_executor` waits for a scheduler before it gives up
 CONNECT_TIMEOUT = 5.0
@@ -63,8 +63,29 @@ def _watch_parent(parent: int) -> None:
             os._exit(1)
 
 
-def _worker_init(parent: int) -> None:
-    """Set up one pool worker: Ctrl-C is the parent's to handle, SIGTERM ends it, the parent's death too."""
+def blas_threads(n_workers: int) -> int:
+    """The BLAS threads each of ``n_workers`` pool workers may use: the cores shared out, at least one.
+
+    Parameters
+    ----------
+    n_workers : int
+        Worker processes running at once.
+
+    Returns
+    -------
+    int
+        ``max(1, cores // n_workers)``.
+    """
+    return max(1, (os.cpu_count() or 1) // max(1, int(n_workers)))
+
+
+def _worker_init(parent: int, threads: int = 1) -> None:
+    """Set up one pool worker: Ctrl-C is the parent's to handle, SIGTERM ends it, the parent's death too;
+    its BLAS uses ``threads`` threads (as many workers as cores, each with a BLAS of as many threads, made
+    the dense solves of a large N several times slower than one thread each: 2 x 2 threads on 2 cores)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=threads)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="driveline-parent-watch").start()
@@ -109,7 +130,7 @@ def local_executor(max_workers: int | None = None, name: str = "max_workers") ->
     if n == 1:
         yield None
         return
-    ex = ProcessPoolExecutor(n, initializer=_worker_init, initargs=(os.getpid(),))
+    ex = ProcessPoolExecutor(n, initializer=_worker_init, initargs=(os.getpid(), blas_threads(n)))
     try:
         yield ex
     except BaseException:

@@ -29,3 +29,18 @@ def test_run_keeps_the_order_on_a_pool():
 def test_run_rejects_a_cost_per_task_mismatch():
     with pytest.raises(ValueError, match="cost must be one estimate per task"):
         parallel.run(_square_plus, [(1, 2), (3, 4)], cost=[1.0])
+
+
+def _blas_threads_here():
+    from threadpoolctl import threadpool_info
+
+    return sorted({d["num_threads"] for d in threadpool_info() if d.get("user_api") == "blas"})
+
+
+@pytest.mark.processes
+def test_pool_workers_share_the_cores_out_between_their_blas_threads():
+    with parallel.local_executor(2) as ex:
+        got = parallel.run(_blas_threads_here, [()] * 2, ex)
+    assert got == [[parallel.blas_threads(2)]] * 2
+    assert parallel.blas_threads(2) == max(1, (__import__("os").cpu_count() or 1) // 2)
+    assert parallel.blas_threads(10 ** 6) == 1
