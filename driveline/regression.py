@@ -163,7 +163,20 @@ def compare_frames(
 
 def compare_cost(new: pd.DataFrame, ref: pd.DataFrame, factor: float = COST_FACTOR) -> list[str]:
     """A cost table (``*_cost.csv``): its ``seconds*`` columns within ``factor`` of the reference either way
-    (a machine and its load change them), the ``machine`` column not compared, the rest exactly."""
+    (a machine and its load change them), the ``machine`` column not compared, the rest exactly.
+
+    Parameters
+    ----------
+    new, ref : DataFrame
+        The regenerated and the committed table.
+    factor : float
+        How far apart (either way) two timings may be.
+
+    Returns
+    -------
+    list of str
+        The differences found (empty when they agree).
+    """
     timed = [c for c in ref.columns if c.startswith("seconds")]
     rest = [c for c in ref.columns if c not in timed and c != "machine"]
     if set(new.columns) != set(ref.columns):

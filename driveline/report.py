@@ -107,7 +107,18 @@ ROBUSTNESS = {"reproduced": "robust: at every plausible setting", "partly reprod
 
 def robustness(table: pd.DataFrame) -> pd.DataFrame:
     """The count of statements by status and scope, each status with what it says of robustness (the
-    paper's statements first; the book's own, the extensions, apart and never counted against it)."""
+    paper's statements first; the book's own, the extensions, apart and never counted against it).
+
+    Parameters
+    ----------
+    table : DataFrame
+        The report's table of every claim (``scope``, ``status``).
+
+    Returns
+    -------
+    DataFrame
+        ``scope``, ``status``, ``meaning``, ``statements``.
+    """
     order = list(ROBUSTNESS)
     rows = []
     for scope in ("paper", "beyond the paper"):

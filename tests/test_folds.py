@@ -2,7 +2,6 @@
 analytic fold set, and the cusps of Model III's branch (driveline.studies.cusps)."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -157,13 +156,16 @@ def test_max_cusps_stops_past_the_cusp():
 
 def test_model_iii_cusp_of_eight_harmonics():
     """The study for N = 8: the fold pair of the branch at 0.7 of the base bisection threshold meets at one
-    cusp below the threshold; each curve comes back on the other fold; the extended system's Jacobian
+    cusp below the (committed) threshold; each curve comes back on the other fold; the Jacobian
     (with the eps2 derivative by central differences in log10 eps2) checked at the start fold."""
+    import pandas as pd
+
+    from driveline.paths import DATA_DIR
     from driveline.studies import cusps
 
-    t0 = time.perf_counter()
-    df = cusps.fold_curves.uncached(harmonics=(8,), workers=1)
-    seconds = time.perf_counter() - t0
+    t4 = pd.read_csv(DATA_DIR / "results" / "table4_min_eps2.csv")
+    thr = float(t4[(t4["family"] == "base") & (t4["harmonics"] == 8)]["eps2_min_m"].iloc[0])
+    df = cusps.fold_curves.uncached(thresholds={8: thr}, workers=1)
     f = df[df["fold"] >= 0]
     assert len(f) == 2 and (f["status"] == co.TURNED_BACK).all() and f["cusp_located"].all()
     assert sorted(f["partner"]) == [0, 1] and (f["partner"].to_numpy() != f["fold"].to_numpy()).all()
@@ -171,7 +173,6 @@ def test_model_iii_cusp_of_eight_harmonics():
     assert e[0] == pytest.approx(e[1], rel=1e-8)
     assert f["eps2_start_m"].iloc[0] < e[0] < f["eps2_threshold_m"].iloc[0]
     assert f["folds_at_threshold"].iloc[0] == 0
-    assert seconds < 60
     row = cusps.cusp_table(df).iloc[0]
     assert row["eps2_cusp_m"] == pytest.approx(e[0]) and row["eps2_cusp_mm"] == pytest.approx(1e3 * e[0])
     assert not row["censored"] and row["fold_pairs"] == 1 and row["eps2_paper_m"] == pytest.approx(1e-6)

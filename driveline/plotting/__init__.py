@@ -16,7 +16,6 @@ module                      drawings (each named as the study it draws)
 ``effect``                  ``exact_reference``, ``smoothing_convergence``, ``smoothing_effect``
 ``unsmoothed``              ``hbm_without_smoothing``
 ``maps``                    ``rattle_map`` (of a map's table: the book and the command line)
-``cusps``                   none yet
 ==========================  ==============================================================
 
 Plotting never computes and reads nothing: a drawing takes a study (or a
@@ -30,7 +29,6 @@ from __future__ import annotations
 from typing import Callable
 
 from . import (
-    cusps,
     effect,
     feasibility_study,
     hbm_sweeps,
@@ -79,7 +77,7 @@ from .smoothing import (
 from .unsmoothed import hbm_without_smoothing
 
 #: the drawing modules, in the order of the studies
-MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, stops, cusps, effect, unsmoothed,
+MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, stops, effect, unsmoothed,
            maps)
 
 __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the_page", "show_claims",

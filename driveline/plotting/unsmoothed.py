@@ -16,7 +16,18 @@ __all__ = ["hbm_without_smoothing"]
 def hbm_without_smoothing(study: Study) -> Figure:
     """(a) The peak mesh force along the exact branch and the analytical HBM branches; (b) the error of the
     peak force against N, beside the contact mode's harmonic; (c) the folds of each N-harmonic branch;
-    (d) the cost of a default sweep against N."""
+    (d) the cost of a default sweep against N.
+
+    Parameters
+    ----------
+    study : Study
+        The study to draw, as its chapter computed it (or rebuilt from its results files).
+
+    Returns
+    -------
+    Figure
+        The figure.
+    """
     use_book_style()
     sw, acc, summ = study.frames["sweep"], study.frames["accuracy"], study.frames["summary"]
     fig, axes = plt.subplots(2, 2, figsize=(10.5, 7.6))

@@ -13,7 +13,8 @@ continued in mu = log10(eps2) (:func:`driveline.folds.fold_curve`) until it
 meets its partner at a cusp (the curve then comes back on the partner, which
 identifies it), or stops at Model III's domain or the maximum number of
 steps (censored). :func:`fold_cusps` sets the largest cusp per N beside the
-bisection thresholds and the paper's values.
+bisection thresholds and the paper's values; the Table 4 study
+(:func:`~driveline.studies.table4_min_eps2`) computes both from its own bisection.
 """
 
 from __future__ import annotations
@@ -28,19 +29,16 @@ from numpy.typing import NDArray
 
 from .. import hbm, parallel
 from ..cache import cached
-from ..claims import claims_frame
 from ..continuation import TURNED_BACK, locate_fold
 from ..folds import fold_curve
 from ..hbm import HarmonicBalance, default_n_time
 from ..paper import Driveline
 from ..params import DrivelineParams
-from ..paths import DATA_DIR
 from ..smoothing import ModelIII
-from ._base import Study, paper_params
+from ._base import paper_params
 from .feasibility_study import RANGE, paper_table4
 
-__all__ = ["LOG_STEP", "ModelIIIFolds", "bisection_thresholds", "fold_curves", "fold_cusps", "cusp_table",
-           "cusps"]
+__all__ = ["LOG_STEP", "ModelIIIFolds", "fold_curves", "fold_cusps", "cusp_table"]
 
 #: the step in log10(eps2) of the central difference of the residual in eps2
 LOG_STEP = 1e-4
@@ -96,17 +94,6 @@ class ModelIIIFolds:
         rp = self.hb(mu + d).scaled()(u, omega_bar, False)[0]
         rm = self.hb(mu - d).scaled()(u, omega_bar, False)[0]
         return r, Ju, Jw, (rp - rm) / (2 * d)
-
-
-def bisection_thresholds(family: str = "base") -> dict[int, tuple[float, float]]:
-    """The committed Table 4 bisection (``data/results/table4_min_eps2.csv``) of one procedure family:
-    ``{N: (eps2_min_m, eps2_infeasible_below_m)}``, the smallest eps2 [m] found feasible and the
-    largest found infeasible."""
-    t = pd.read_csv(DATA_DIR / "results" / "table4_min_eps2.csv")
-    g = t[t["family"] == family]
-    if g.empty:
-        raise ValueError(f"family must be one of {sorted(set(t['family']))}, got {family!r}")
-    return {int(r.harmonics): (float(r.eps2_min_m), float(r.eps2_infeasible_below_m)) for r in g.itertuples()}
 
 
 def _folds_of(sw: hbm.HBMSweep) -> pd.DataFrame:
@@ -169,9 +156,8 @@ def _cusps_task(params: DrivelineParams, harmonics: int, eps2_start: float, eps2
 
 
 @cached
-def fold_curves(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (8, 10, 12),
-                start_fraction: float = 0.7, thresholds: dict[int, float] | None = None, max_steps: int = 400,
-                workers: int | None = None) -> pd.DataFrame:
+def fold_curves(params: DrivelineParams | None = None, thresholds: dict[int, float] | None = None,
+                start_fraction: float = 0.7, max_steps: int = 400, workers: int | None = None) -> pd.DataFrame:
     """Every fold of Model III's N-harmonic branch just below the Table 4 threshold, continued in eps2.
 
     For each N: the branch over omega_bar in [0.5, 1.5] swept by
@@ -187,13 +173,12 @@ def fold_curves(params: DrivelineParams | None = None, harmonics: tuple[int, ...
     ----------
     params : DrivelineParams, optional
         Default the paper's.
-    harmonics : tuple of int
+    thresholds : dict of int to float
+        ``{N: eps2 [m]}``, the Table 4 threshold of each N studied (the
+        smallest eps2 the base procedure accomplished, from the same run's
+        bisection: :func:`driveline.studies.table4_min_eps2` passes it).
     start_fraction : float
         The start eps2 over the threshold (0 < start_fraction < 1).
-    thresholds : dict, optional
-        ``{N: eps2 [m]}``; default the committed bisection of the base
-        procedure (:func:`bisection_thresholds`; the cache does not see that
-        file, which the same code regenerates identically).
     max_steps : int
         Continuation steps per fold.
     workers : int, optional
@@ -220,10 +205,17 @@ def fold_curves(params: DrivelineParams | None = None, harmonics: tuple[int, ...
     p = paper_params(params)
     if not 0.0 < start_fraction < 1.0:
         raise ValueError(f"start_fraction must be between 0 and 1 (exclusive), got {start_fraction!r}")
-    thr = {N: v[0] for N, v in bisection_thresholds().items()} if thresholds is None else dict(thresholds)
-    missing = [N for N in harmonics if N not in thr]
-    if missing:
-        raise ValueError(f"thresholds must give an eps2 for every N of harmonics, got none for {missing}")
+    if not isinstance(thresholds, dict) or not thresholds:
+        raise ValueError("thresholds must be a non-empty dict {N: eps2 [m]} (the Table 4 thresholds), "
+                         f"got {thresholds!r}")
+    thr = {}
+    for N, e in thresholds.items():
+        if isinstance(N, bool) or not isinstance(N, (int, np.integer)) or N < 1:
+            raise ValueError(f"thresholds: every key must be a number of harmonics >= 1, got {N!r}")
+        if not (isinstance(e, (int, float, np.floating)) and math.isfinite(e) and e > 0):
+            raise ValueError(f"thresholds[{N}] must be a positive eps2 [m], got {e!r}")
+        thr[int(N)] = float(e)
+    harmonics = sorted(thr)
     tasks = [(p, N, start_fraction * thr[N], thr[N], max_steps) for N in harmonics]
     with parallel.local_executor(workers) as ex:
         out = parallel.run(_cusps_task, tasks, ex, cost=[float(N) for N in harmonics])
@@ -231,17 +223,28 @@ def fold_curves(params: DrivelineParams | None = None, harmonics: tuple[int, ...
 
 
 @cached
-def fold_cusps(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (8, 10, 12),
-               start_fraction: float = 0.7, thresholds: dict[int, float] | None = None, max_steps: int = 400,
-               workers: int | None = None) -> pd.DataFrame:
+def fold_cusps(params: DrivelineParams | None = None, thresholds: dict[int, float] | None = None,
+               infeasible_below: dict[int, float] | None = None, start_fraction: float = 0.7,
+               max_steps: int = 400, workers: int | None = None) -> pd.DataFrame:
     """The eps2 above which Model III's N-harmonic branch has no fold, beside Table 4.
 
-    From :func:`fold_curves` (same arguments): per N, the largest cusp eps2
+    From :func:`fold_curves` (same arguments but ``infeasible_below``): per N, the largest cusp eps2
     over the fold curves of the folds present at ``start_fraction`` of the
     threshold. ``censored`` when some curve ended without a cusp (at Model
     III's limit, at ``max_steps``, or by a failed step): the value is then a
     lower bound. A fold pair born above the start eps2 (a cusp of kind
     "min") is not seen, nor one the start sweep steps over.
+
+    Parameters
+    ----------
+    params : DrivelineParams, optional
+        Default the paper's.
+    thresholds : dict of int to float
+        ``{N: eps2 [m]}``, the Table 4 thresholds (see :func:`fold_curves`).
+    infeasible_below : dict of int to float, optional
+        ``{N: eps2 [m]}``, the largest eps2 the bisection found infeasible.
+    start_fraction, max_steps, workers
+        As :func:`fold_curves`.
 
     Returns
     -------
@@ -250,20 +253,29 @@ def fold_cusps(params: DrivelineParams | None = None, harmonics: tuple[int, ...]
         ``omega_bar_cusp``, ``censored``, ``fold_pairs`` (distinct cusps),
         ``folds_at_start``, ``eps2_start_m``, ``eps2_bisection_m`` (the
         threshold: the smallest eps2 the base procedure accomplished),
-        ``eps2_infeasible_below_m`` (the largest it failed at, when the
-        thresholds are the committed bisection's), ``eps2_paper_m`` (Table 4),
+        ``eps2_infeasible_below_m`` (the largest it failed at, NaN unless given), ``eps2_paper_m`` (Table 4),
         ``cusp_over_bisection``, ``folds_at_threshold``, ``seconds`` (the N's
         sweeps and fold curves), ``note``.
     """
-    curves = fold_curves(params, harmonics, start_fraction, thresholds, max_steps, workers)
-    return cusp_table(curves, {N: v[1] for N, v in bisection_thresholds().items()} if thresholds is None else None)
+    curves = fold_curves(params, thresholds, start_fraction, max_steps, workers)
+    return cusp_table(curves, infeasible_below)
 
 
 def cusp_table(curves: pd.DataFrame, infeasible_below: dict[int, float] | None = None) -> pd.DataFrame:
     """The table of :func:`fold_cusps` from a table of :func:`fold_curves`.
 
-    ``infeasible_below`` gives ``eps2_infeasible_below_m`` per N (the
-    bisection's largest infeasible eps2 [m]); default NaN.
+    Parameters
+    ----------
+    curves : DataFrame
+        :func:`fold_curves`' table.
+    infeasible_below : dict of int to float, optional
+        ``eps2_infeasible_below_m`` per N (the bisection's largest infeasible
+        eps2 [m]); default NaN.
+
+    Returns
+    -------
+    DataFrame
+        As :func:`fold_cusps`.
     """
     below = infeasible_below or {}
     paper = paper_table4()
@@ -293,16 +305,3 @@ def cusp_table(curves: pd.DataFrame, infeasible_below: dict[int, float] | None =
                      "folds_at_threshold": int(g["folds_at_threshold"].iloc[0]),
                      "seconds": float(g["sweep_seconds"].iloc[0] + g["seconds"].sum()), "note": note})
     return pd.DataFrame(rows)
-
-
-def cusps(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (8, 10, 12),
-          start_fraction: float = 0.7, thresholds: dict[int, float] | None = None, max_steps: int = 400,
-          workers: int | None = None) -> Study:
-    """:func:`fold_cusps` and :func:`fold_curves` as a :class:`Study` (``"cusps"``; no claims yet)."""
-    args = (params, harmonics, start_fraction, thresholds, max_steps, workers)
-    p = paper_params(params)
-    return Study("cusps", {"cusps": fold_cusps(*args), "folds": fold_curves(*args)},
-                 claims_frame([]),
-                 {"harmonics": list(harmonics), "start_fraction": start_fraction, "max_steps": max_steps,
-                  "b_m": p.b, "n": p.n, "log_step": LOG_STEP,
-                  "thresholds": "table4_min_eps2.csv, family base" if thresholds is None else dict(thresholds)})

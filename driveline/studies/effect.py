@@ -240,7 +240,18 @@ def smoothing_convergence(params: DrivelineParams | None = None, omega_bars: tup
 def machine_cost(timing: pd.DataFrame) -> pd.DataFrame:
     """A timing table with the machine it was measured on (host, processor, cores): committed, so that
     accuracy against cost can be read from the repository; the regression check compares its seconds
-    loosely (a factor, :func:`driveline.regression.compare_cost`), the rest exactly."""
+    loosely (a factor, :func:`driveline.regression.compare_cost`), the rest exactly.
+
+    Parameters
+    ----------
+    timing : DataFrame
+        A timing table with a ``seconds`` column.
+
+    Returns
+    -------
+    DataFrame
+        The same rows with ``machine`` (host, processor, cores) added.
+    """
     import os
     import platform
 
@@ -432,7 +443,20 @@ def display_table(study: Study, column: str) -> pd.DataFrame:
     """One quantity of the effect study as the chapter shows it: a row per smoothing setting (``Model III,
     eps2 = 1e-05 mm``, ``Model I, sigma_g = 1e+04 1/mm``; the unsmoothed law's NS last, as the floor), a
     column per method; ``column`` is a column of the accuracy table (``err_peaks``, ``own_peaks``,
-    ``err_band_edges``) or ``seconds`` (the timing table)."""
+    ``err_band_edges``) or ``seconds`` (the timing table).
+
+    Parameters
+    ----------
+    study : Study
+        The effect study.
+    column : str
+        The quantity shown.
+
+    Returns
+    -------
+    DataFrame
+        Settings by methods.
+    """
     acc = study.frames["accuracy"]
     if column == "seconds":
         acc = acc.merge(study.frames["timing"], on=["model", "setting", "value", "method"])
@@ -452,7 +476,18 @@ def display_table(study: Study, column: str) -> pd.DataFrame:
 
 
 def findings(study: Study) -> str:
-    """The effect chapter's conclusions as Markdown, every number formatted from the study's tables."""
+    """The effect chapter's conclusions as Markdown, every number formatted from the study's tables.
+
+    Parameters
+    ----------
+    study : Study
+        The effect study (or one read back from its results).
+
+    Returns
+    -------
+    str
+        Markdown bullet points.
+    """
     acc, tr = study.frames["accuracy"], study.frames["truncation"]
     floor = acc[acc["model"] == "exact"].iloc[0]
     sm = acc[acc["model"] != "exact"]

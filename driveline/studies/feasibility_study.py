@@ -21,7 +21,10 @@ from ._base import Study, branch_gap, branch_values, paper_params, sweep_frame
 
 __all__ = ["MODELS", "RANGE", "Procedure", "BASE", "PROCEDURES", "TABLE4_PROCEDURES", "VARIANTS",
            "feasibility", "paper_table3", "paper_table4", "table4_params", "table3_pattern", "pattern_table",
-           "procedure_map", "eps2_bisection", "min_eps2_table",
+           "procedure_map", "eps2_bisection", "min_eps2_table", "threshold_mechanism", "threshold_claims",
+           "table4_display", "table4_findings", "table3_findings",
+           "fig14_display", "fig14_findings",
+           "STOP_BELOW_COLUMNS",
            "table3_feasibility", "table4_min_eps2", "fig14_eps2_accuracy"]
 
 #: the smoothing models of Table 3, by key
@@ -618,11 +621,119 @@ def table4_min_eps2(params: DrivelineParams | None = None, harmonics: tuple[int,
             + "; ".join(f"{r.procedure}: {r.eps2_min_m * 1e3:.3g} mm" for r in others.itertuples())
             + (f". Bisection to {rtol:.0%} from {lo * 1e3:g} mm (the paper's smallest)"),
             claims=claims))
+    # beyond the paper: where the base threshold comes from (the fold cusps, the stop just below it)
+    cusp_df, curves, below_df = threshold_mechanism(p, tab)
+    rows += threshold_claims(cusp_df, below_df, claims)
     return Study("table4", {"bisection": bis.drop(columns=["seconds"]), "min_eps2": tab,
-                            "timing": bis[["family", "procedure", "harmonics", "eps2_m", "seconds"]]},
+                            "timing": bis[["family", "procedure", "harmonics", "eps2_m", "seconds"]],
+                            "cusps": cusp_df.drop(columns=["seconds"]),
+                            "fold_curves": curves.drop(columns=["seconds", "sweep_seconds", "nfev"]),
+                            "stops_below": below_df},
                  claims_frame(rows), {"harmonics": list(harmonics), "lo_m": lo, "rtol": rtol, "n": p.n,
                                        "b_m": p.b, "natural": natural,
                                        "procedures": [q.label for q in TABLE4_PROCEDURES]})
+
+
+#: the columns of a stop just below a Table 4 threshold that the chapter shows
+STOP_BELOW_COLUMNS = ["harmonics", "eps2_m", "omega_bar_failed", "mechanism", "passing", "fold_between",
+                      "nearest_fold_distance", "exact_grazing_between", "tangent_omega_min_in_step",
+                      "slope_d2min_max_abs_in_step_m", "newton_outcome"]
+
+
+def threshold_mechanism(params: DrivelineParams, tab: pd.DataFrame
+                        ) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Where the base procedure's Table 4 thresholds come from: the fold cusps, and the stop just below.
+
+    For every N whose base threshold lies above the search floor, the folds
+    of Model III's branch at 0.7 of the threshold are continued in eps2 to
+    their cusps (:func:`driveline.studies.cusps.fold_cusps`), and the base
+    procedure's stop at the largest eps2 the bisection found infeasible is
+    put to the separating tests of :func:`driveline.studies.stops.stop_tests`
+    (refined step, more iterations, more samples; the exact branch's
+    grazings beside it).
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+    tab : DataFrame
+        :func:`min_eps2_table` of the same run.
+
+    Returns
+    -------
+    cusps, curves, stops_below : DataFrame
+        :func:`~driveline.studies.cusps.fold_cusps`,
+        :func:`~driveline.studies.cusps.fold_curves` and one row per N of the
+        stop below the threshold (:data:`STOP_BELOW_COLUMNS`; ``eps2_m`` the
+        eps2 it was run at).
+    """
+    from .cusps import fold_curves, fold_cusps
+    from .stops import stop_tests
+    from .unsmoothed import exact_branch
+
+    base = tab[(tab["family"] == "base") & np.isfinite(tab["eps2_min_m"]) & ~tab["at_smallest_tried"]]
+    thr = {int(r.harmonics): float(r.eps2_min_m) for r in base.itertuples()}
+    below = {int(r.harmonics): float(r.eps2_infeasible_below_m) for r in base.itertuples()
+             if np.isfinite(r.eps2_infeasible_below_m)}
+    if not thr:
+        empty = pd.DataFrame()
+        return empty, empty, pd.DataFrame(columns=STOP_BELOW_COLUMNS)
+    cusp_df, curves = fold_cusps(params, thr, below), fold_curves(params, thr)
+    br = exact_branch(params)
+    stop_rows = []
+    for N, e in below.items():
+        r = stop_tests(Driveline(params.replace(eps2=e)), N, BASE, br.grazing, br.folds)
+        if r is not None:
+            stop_rows.append({"eps2_m": e, **r})
+    stops = pd.DataFrame(stop_rows)
+    for c in STOP_BELOW_COLUMNS:
+        if c not in stops:
+            stops[c] = np.nan
+    return cusp_df, curves, stops[STOP_BELOW_COLUMNS].reset_index(drop=True)
+
+
+def threshold_claims(cusp_df: pd.DataFrame, below: pd.DataFrame, claims: dict) -> list[dict[str, str]]:
+    """The verdicts on what sets Table 4's thresholds (extensions of the book, scope "beyond").
+
+    Parameters
+    ----------
+    cusp_df, below : DataFrame
+        The first and last tables of :func:`threshold_mechanism`.
+    claims : dict
+        The loaded claims (:func:`driveline.claims.load_claims`).
+
+    Returns
+    -------
+    list of dict
+        Rows of the claims table: ``table4_threshold_is_cusp`` and ``table4_stop_below_threshold``.
+    """
+    if not len(cusp_df):
+        return []
+    ok = cusp_df[~cusp_df["censored"] & np.isfinite(cusp_df["eps2_cusp_m"])]
+    inside = ok[(ok["eps2_cusp_m"] > ok["eps2_infeasible_below_m"]) & (ok["eps2_cusp_m"] <= ok["eps2_bisection_m"])]
+    rows = [verdict(
+        "table4_threshold_is_cusp",
+        "cusp / threshold: " + ", ".join(f"N={int(r.harmonics)}: {r.cusp_over_bisection:.2f}" for r in ok.itertuples())
+        + f"; the cusp lies inside the bisection's bracket at {len(inside)} of {len(ok)} N",
+        holds=bool(len(ok)) and len(inside) == len(ok),
+        note="the largest eps2 at which the N-harmonic branch still folds (a cusp of its fold curves, "
+             "continued from the folds at 0.7 of the threshold) against the base procedure's bracket "
+             "[largest infeasible, smallest feasible eps2]; censored N: " + (", ".join(
+                 str(int(N)) for N in cusp_df.loc[cusp_df["censored"], "harmonics"]) or "none"),
+        claims=claims)]
+    if len(below):
+        mech = below["mechanism"].astype(str).value_counts()
+        folded = below["fold_between"].fillna(False).astype(bool)
+        rows.append(verdict(
+            "table4_stop_below_threshold",
+            "just below the threshold: " + ", ".join(
+                f"N={int(r.harmonics)}: {r.mechanism} at {r.omega_bar_failed:.4f}" for r in below.itertuples())
+            + f"; a fold inside the failing step at {int(folded.sum())} of {len(below)}",
+            holds=bool((below["mechanism"] != "unattributed").all()),
+            note="the base procedure's stop at the largest eps2 the bisection found infeasible, put to the "
+                 "separating tests (step refined 2x and 4x, 5x and 200 iterations, 4x samples): "
+                 + ", ".join(f"{k} {v}" for k, v in mech.items()), claims=claims))
+    return rows
 
 
 @cached
@@ -699,3 +810,232 @@ def fig14_eps2_accuracy(params: DrivelineParams | None = None, harmonics: tuple[
                  claims_frame(rows), {"harmonics": list(harmonics), "b_m": p.b, "h_m": 0.5 * p.b,
                                        "n": p.n, "natural": t4.settings["natural"]},
                  objects={"sweeps": sweeps, "ns": ref_ns})
+
+
+def table4_display(study: Study) -> pd.DataFrame:
+    """Table 4 as the chapter shows it: a row per procedure, a column per N, the smallest eps2 [mm].
+
+    Parameters
+    ----------
+    study : Study
+        :func:`table4_min_eps2`'s study (or one read back from its results).
+
+    Returns
+    -------
+    DataFrame
+        ``procedure`` rows, ``N = 6 [mm]``... columns, and a last row with the paper's values.
+    """
+    t = study.frames["min_eps2"]
+    order = list(dict.fromkeys(t["procedure"]))
+    tab = t.assign(eps2_min_mm=t["eps2_min_m"] * 1e3).pivot_table(
+        index="procedure", columns="harmonics", values="eps2_min_mm", dropna=False).reindex(order)
+    paper = t.groupby("harmonics")["paper_eps2_m"].first() * 1e3
+    tab.loc["the paper (Table 4)"] = paper
+    return tab.rename(columns=lambda n: f"N = {n} [mm]").rename_axis(None, axis=1)
+
+
+def _mm(v: float) -> str:
+    return "n/a" if not np.isfinite(v) else f"{v * 1e3:.2g}"
+
+
+def table4_findings(study: Study) -> str:
+    """The Table 4 chapter's findings as Markdown, every number formatted from the study's tables.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`table4_min_eps2`'s study (or one read back from its results).
+
+    Returns
+    -------
+    str
+        Markdown paragraphs.
+    """
+    t = study.frames["min_eps2"]
+    natural = study.settings["natural"]
+    nat = t[t["procedure"].isin(natural)]
+    lines = []
+    parts = []
+    for N, g in nat.groupby("harmonics"):
+        v = g["eps2_min_m"].to_numpy(float)
+        paper = float(g["paper_eps2_m"].iloc[0])
+        if not np.isfinite(v).any():
+            parts.append(f"N = {int(N)}: no natural setting accomplished the sweep")
+            continue
+        lo_, hi_ = np.nanmin(v), np.nanmax(v)
+        rng = _mm(lo_) if np.isclose(lo_, hi_, rtol=0.05) else f"{_mm(lo_)}-{_mm(hi_)}"
+        parts.append(f"N = {int(N)}: {rng} mm (paper {_mm(paper)} mm"
+                     + (", at the search floor" if g["at_smallest_tried"].any() else "") + ")")
+    lines.append("- **Natural stepping, over its settings** (" + ", ".join(natural) + "), needs: "
+                 + "; ".join(parts) + ".")
+    others = t[~t["procedure"].isin(natural)]
+    for proc, g in others.groupby("procedure", sort=False):
+        v = g["eps2_min_m"].to_numpy(float)
+        if np.isfinite(v).any():
+            lines.append(f"- **{proc}** needs {_mm(np.nanmin(v))}-{_mm(np.nanmax(v))} mm over N = "
+                         + ", ".join(str(int(N)) for N in g["harmonics"])
+                         + (f" ({int(g['at_smallest_tried'].sum())} of {len(g)} at the search floor, "
+                            f"{study.settings['lo_m'] * 1e3:g} mm: bounds)" if g["at_smallest_tried"].any() else "")
+                         + ".")
+    cu = study.frames.get("cusps", pd.DataFrame())
+    if len(cu):
+        ok = cu[~cu["censored"].astype(bool) & np.isfinite(cu["eps2_cusp_m"].astype(float))]
+        none = cu[cu["folds_at_start"] == 0]
+        below = ok[ok["eps2_cusp_m"] <= ok["eps2_infeasible_below_m"]]
+        inside = ok[(ok["eps2_cusp_m"] > ok["eps2_infeasible_below_m"]) & (ok["eps2_cusp_m"] <= ok["eps2_bisection_m"])]
+        each = "; ".join(
+            f"{_mm(r.eps2_cusp_m)} mm at N = {int(r.harmonics)} (omega_bar {r.omega_bar_cusp:.3f}; "
+            f"{r.cusp_over_bisection:.2f} of the base threshold {_mm(r.eps2_bisection_m)} mm, whose bracket "
+            f"starts at {_mm(r.eps2_infeasible_below_m)} mm)" for r in ok.itertuples())
+        head = ("The thresholds are not the cusps." if len(below) == len(ok) and len(ok)
+                else "The thresholds are the cusps." if len(inside) == len(ok) and len(ok)
+                else "The thresholds are the cusps at some N only.")
+        text = (f"- **{head}** The largest eps2 at which the N-harmonic branch still folds (its last fold pair "
+                f"meeting at a cusp) is {each}.")
+        if len(below):
+            text += (" At N = " + ", ".join(str(int(N)) for N in below["harmonics"]) + " the cusp lies below the "
+                     "bracket: between the cusp and the threshold the branch is single-valued and natural stepping "
+                     "still fails there, so the cusp bounds the threshold from below without setting it.")
+        if len(none):
+            text += (" At N = " + ", ".join(str(int(N)) for N in none["harmonics"]) + " the branch has no fold at "
+                     "0.7 of the threshold.")
+        lines.append(text)
+    sb = study.frames.get("stops_below", pd.DataFrame())
+    if len(sb):
+        mech = sb["mechanism"].astype(str).value_counts()
+        lines.append(
+            "- **Just below each threshold** the base procedure stops at " + "; ".join(
+                f"omega_bar {r.omega_bar_failed:.4f} (N = {int(r.harmonics)}, eps2 {_mm(r.eps2_m)} mm), "
+                f"{'with' if bool(r.fold_between) else 'without'} a fold inside the failing step, "
+                f"{'with' if bool(r.exact_grazing_between) else 'without'} an exact grazing in it; passed by "
+                f"{r.passing if isinstance(r.passing, str) and r.passing else 'no remedy'}"
+                for r in sb.itertuples()) + ". Attributed: " + ", ".join(f"{k} {v}" for k, v in mech.items())
+            + " of " + str(len(sb)) + (": a smaller step or a larger iteration budget passes where the base "
+                                       "procedure stops, so the threshold is a property of its step and "
+                                       "iteration budget on the branch's steep stretch, not of a fold."
+                                       if set(mech.index) <= {"step or iterations", "iterations", "step"}
+                                       else "."))
+    return "\n".join(lines)
+
+
+def _names(items) -> str:
+    items = list(items)
+    return ", ".join(items) if items else "none"
+
+
+def table3_findings(study: Study) -> str:
+    """The Table 3 chapter's findings as Markdown, every number formatted from the map and pattern tables.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`table3_feasibility`'s study (or one read back from its results).
+
+    Returns
+    -------
+    str
+        Markdown bullet points.
+    """
+    mp, pat = study.frames["map"], study.frames["pattern"]
+    natural = study.settings["natural"]
+    paper_sigma = study.settings["sigmas"][0]
+    nat = mp[mp["procedure"].isin(natural)]
+    arc = mp[mp["method"] == "arclength"]
+    lines = []
+    # Models I and II beyond six harmonics
+    beyond = nat[nat["model"].isin(["I", "II"]) & (nat["harmonics"] > 6)]
+    arc_beyond = arc[arc["model"].isin(["I", "II"]) & (arc["harmonics"] > 6) & arc["accomplished"]]
+    sigmas = sorted(set(beyond["sigma_per_m"].dropna()))
+    ok = beyond[beyond["accomplished"]]
+    lines.append(
+        f"- **Beyond six harmonics, Models I and II under natural stepping** accomplish {len(ok)} of {len(beyond)} "
+        "runs (every natural setting of the grid at the paper's sigma_g, the base and the settings that accomplish "
+        "six harmonics at the smaller ones; sigma_g = " + ", ".join(f"{s:g}" for s in sigmas) + " 1/m)"
+        + (". Under pseudo-arclength continuation they do at " + "; ".join(
+            f"{r.procedure}, Model {r.model}, N = {int(r.harmonics)}" for r in arc_beyond.itertuples())
+           + ": the paper's \"never\" belongs to its procedure, not to the models." if len(arc_beyond) else "."))
+    # six harmonics
+    six = nat[nat["model"].isin(["I", "II"]) & (nat["harmonics"] == 6)
+              & (nat["sigma_per_m"].isna() | (nat["sigma_per_m"] == paper_sigma))]
+    good = six[six["accomplished"]]
+    base6 = six[(six["family"] == "base")]
+    stops = ", ".join(f"Model {r.model} at omega_bar = {r.omega_bar_reached:g}"
+                      for r in base6.itertuples() if not r.accomplished)
+    lines.append(
+        "- **Their success at six harmonics depends on the settings**: accomplished under "
+        + _names(sorted(set(f"{r.procedure} (Model {r.model})" for r in good.itertuples())))
+        + f", {len(good)} of {len(six)} runs" + (f"; the base settings stop ({stops})." if stops else "."))
+    # Model III at the Table 4 eps2, and at 1e-5 mm
+    t4 = nat[nat["model"] == "III at Table 4"]
+    per = [f"N = {int(N)}: {int(g['accomplished'].sum())} of {len(g)}" for N, g in t4.groupby("harmonics")]
+    work = nat[(nat["model"] == "III") & (nat["harmonics"] > 6)]
+    norest = work
+    rest = mp[(mp["family"] == "restart") & (mp["model"] == "III") & (mp["harmonics"] > 6)]
+    lines.append(
+        "- **Model III at the Table 4 eps2** is accomplished by the natural settings at " + "; ".join(per)
+        + f". At its working eps2 = {float(work['eps2_m'].iloc[0]) * 1e3:g} mm and N > 6, the natural settings "
+        f"without a restart accomplish {int(norest['accomplished'].sum())} of {len(norest)} runs, with a fresh "
+        f"solve at a failure {int(rest['accomplished'].sum())} of {len(rest)}." if len(work) else ".")
+    whole = pat[pat["cells_as_paper"] == pat["cells"]]
+    lines.append(
+        "- **The paper's whole table** comes out under " + _names(
+            f"{r.procedure}" + (" (pseudo-arclength)" if r.method == "arclength" else "") for r in whole.itertuples())
+        + f": {int(whole['procedure'].isin(natural).sum())} of {int(pat['procedure'].isin(natural).sum())} natural "
+        f"settings, {int((whole['method'] == 'arclength').sum())} of {int((pat['method'] == 'arclength').sum())} "
+        "pseudo-arclength ones. Why each natural sweep stops is the subject of the chapter \"Why harmonic balance fails\".")
+    return "\n".join(lines)
+
+
+def fig14_display(study: Study) -> pd.DataFrame:
+    """The Fig. 14 accuracy table as the chapter shows it: the largest gaps of delta1 in milliradians.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`fig14_eps2_accuracy`'s study (or one read back from its results).
+
+    Returns
+    -------
+    DataFrame
+        ``harmonics``, ``eps2_m``, ``n`` and every ``gap_*`` column in mrad (``gap_*_mrad``).
+    """
+    acc = study.frames["accuracy"]
+    cols = [c for c in acc.columns if c.startswith("gap_")]
+    out = acc[["harmonics", "eps2_m", "n", *cols]].copy()
+    for c in cols:
+        out[c] = out[c] * 1e3
+    return out.rename(columns={c: c.replace("_rad", "_mrad") for c in cols})
+
+
+def fig14_findings(study: Study) -> str:
+    """The Fig. 14 chapter's findings as Markdown, every number formatted from its tables.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`fig14_eps2_accuracy`'s study (or one read back from its results).
+
+    Returns
+    -------
+    str
+        Markdown bullet points.
+    """
+    acc, sw = study.frames["accuracy"].sort_values("harmonics"), study.frames["sweep"]
+    n6 = [c for c in acc.columns if c.startswith("gap_N6_")]
+    ns_ = [c for c in acc.columns if c.startswith("gap_ns_")]
+    g6 = acc[n6].max(axis=1).to_numpy() * 1e3
+    gns = acc[ns_].max(axis=1).to_numpy() * 1e3
+    Ns = acc["harmonics"].astype(int).to_numpy()
+    span = float(np.ptp(sw["delta1_max"])) * 1e3 if "delta1_max" in sw else np.nan
+    grows = bool(np.all(np.diff(g6[1:]) > 0)) if len(g6) > 2 else False
+    closer = bool(np.all(np.diff(gns) < 0)) if len(gns) > 1 else False
+    return "\n".join([
+        f"- **The departure from the {Ns[0]}-harmonic branch {'grows' if grows else 'does not grow steadily'} "
+        "with N**: its largest difference in delta1 max, mean or min is " + ", ".join(
+            f"{g:.3f} mrad at N = {N}" for N, g in zip(Ns[1:], g6[1:]))
+        + f", on a delta1 whose maximum spans {span:.0f} mrad over the sweep.",
+        "- **Against the numerical simulation** the largest difference is " + ", ".join(
+            f"{g:.3f} mrad at N = {N}" for N, g in zip(Ns, gns))
+        + (": the larger N are closer, not further; the extra harmonics win more accuracy than the larger "
+           "eps2 costs." if closer else "."),
+    ])

@@ -116,8 +116,9 @@ REGISTRY: tuple[Chapter, ...] = (
             "feasibility_study", "table3_feasibility", feasibility_study.table3_feasibility,
             ("map", "pattern", "timing"), ("tests/test_studies.py", "tests/test_feasibility.py"),
             drawings=("feasibility_study.table3_feasibility", "feasibility_study.table3_sigma")),
-    Chapter("table4", "Table 4", "the smallest feasible eps2, by bisection, per procedure", "feasibility_study",
-            "table4_min_eps2", feasibility_study.table4_min_eps2, ("bisection", "min_eps2", "timing"),
+    Chapter("table4", "Table 4", "the smallest feasible eps2, by bisection, per procedure; where the thresholds "
+            "come from", "feasibility_study", "table4_min_eps2", feasibility_study.table4_min_eps2,
+            ("bisection", "min_eps2", "timing", "cusps", "fold_curves", "stops_below"),
             ("tests/test_studies.py", "tests/test_feasibility.py"),
             drawings=("feasibility_study.table4_min_eps2",)),
     Chapter("fig14", "Fig. 14", "the cost of a larger eps2", "feasibility_study", "fig14_eps2_accuracy",

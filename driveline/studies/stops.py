@@ -523,7 +523,18 @@ def stop_mechanisms(params: DrivelineParams | None = None, procedures: tuple[Pro
 
 def summary(stops: pd.DataFrame) -> pd.DataFrame:
     """Counts of the attributions per procedure family and model: one row per (family, model), one column
-    per mechanism that occurs, and ``stops`` (the row's total)."""
+    per mechanism that occurs, and ``stops`` (the row's total).
+
+    Parameters
+    ----------
+    stops : DataFrame
+        :func:`stop_mechanisms`' table.
+
+    Returns
+    -------
+    DataFrame
+        The counts.
+    """
     if len(stops) == 0:
         return pd.DataFrame(columns=["family", "model", "stops"])
     tab = pd.crosstab([stops["family"], stops["model"]], stops["mechanism"])

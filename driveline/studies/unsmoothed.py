@@ -51,7 +51,20 @@ PEAKS = {"delta2_max": "b/2", "delta2_min": "b/2", "force_max": "largest |F|", "
 
 
 def observed_rate(N: np.ndarray, err: np.ndarray) -> float:
-    """The least-squares slope of log(err) against log(N) (NaN with fewer than two positive errors)."""
+    """The least-squares slope of log(err) against log(N) (NaN with fewer than two positive errors).
+
+    Parameters
+    ----------
+    N : array_like
+        Numbers of harmonics.
+    err : array_like
+        The errors at those N (non-finite and non-positive ones are left out).
+
+    Returns
+    -------
+    float
+        The observed rate p of ``err ~ N^p``.
+    """
     N, err = np.asarray(N, dtype=float), np.asarray(err, dtype=float)
     ok = np.isfinite(err) & (err > 0)
     if ok.sum() < 2:
@@ -63,7 +76,18 @@ def observed_rate(N: np.ndarray, err: np.ndarray) -> float:
 def exact_branch(params: DrivelineParams) -> exact.ExactBranch:
     """The driveline's exact branch over :data:`RANGE` (:func:`driveline.exact.branch` of the
     unsmoothed backlash; about 100 s), cached so that every chapter that needs its folds, grazings
-    or stability shares one computation."""
+    or stability shares one computation.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+
+    Returns
+    -------
+    ExactBranch
+        Its points, folds, stability changes and grazings.
+    """
     return exact.branch(Driveline(params, ExactBacklash), RANGE)
 
 
@@ -76,7 +100,25 @@ def _exact_task(params: DrivelineParams) -> dict[str, Any]:
 def default_sweep(params: DrivelineParams, harmonics: int, model: str = "unsmoothed") -> dict[str, Any]:
     """The library's default sweep over [0.5, 1.5] of the analytical HBM of the unsmoothed law (``model``
     "unsmoothed") or of the paper's Model III (sampled AFT), its located folds and its wall time [s];
-    cached, so that every chapter that compares with it shares one computation."""
+    cached, so that every chapter that compares with it shares one computation.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+    harmonics : int
+        N.
+    model : {"unsmoothed", "Model III"}
+        The law: the exact backlash (analytical projection) or the paper's Model III (sampled AFT).
+
+    Returns
+    -------
+    dict
+        ``N``, ``model``, ``sweep`` (the HBMSweep), ``folds`` (:func:`driveline.hbm.locate_folds`),
+        ``seconds``.
+    """
+    if model not in ("unsmoothed", "Model III"):
+        raise ValueError(f"model must be 'unsmoothed' or 'Model III', got {model!r}")
     sys_ = Driveline(params, ExactBacklash) if model == "unsmoothed" else Driveline(params)
     t0 = time.perf_counter()
     sw = hbm.sweep(sys_, RANGE, harmonics=harmonics, stability=False)
@@ -205,6 +247,12 @@ def hbm_without_smoothing(params: DrivelineParams | None = None,
         Distance in omega_bar within which two folds count as one.
     workers : int, optional
         Local processes (default every core).
+
+    Returns
+    -------
+    Study
+        ``"unsmoothed"``: its frames (the numbers behind the figure, written by
+        :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
     sys_ex = Driveline(p, ExactBacklash)
@@ -316,7 +364,18 @@ def hbm_without_smoothing(params: DrivelineParams | None = None,
 
 
 def findings(study: Study) -> str:
-    """The chapter's findings as Markdown, every number formatted from the study's tables."""
+    """The chapter's findings as Markdown, every number formatted from the study's tables.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`hbm_without_smoothing`'s study (or one read back from its results).
+
+    Returns
+    -------
+    str
+        Markdown bullet points.
+    """
     s = study.frames["summary"]
     un, m3 = s[s["model"] == "unsmoothed"], s[s["model"] == "Model III"]
     acc, org, ev = study.frames["accuracy"], study.frames["origins"], study.frames["exact_events"]
