@@ -1,13 +1,27 @@
-"""Why the harmonic balance fails: folds located, grazing events, each failure matched to them.
+"""Why the harmonic balance fails: every statement of the chapter put to a separating test.
 
-The evidence behind the chapter "Why harmonic balance fails": along the
-pseudo-arclength branch of Model III at each N, every fold (a turning point
-in omega_bar) is located by bisection on the sign of the tangent's omega_bar
-component, the coexisting solutions are counted, every change of Hill
-stability is classified by its crossing multiplier, and the grazing events
-(an extreme of delta2(t) reaching a contact point) are found; each failure of
-natural stepping is then matched to the nearest fold and the nearest grazing
-event.
+The evidence behind the chapter "Why harmonic balance fails":
+
+* **the stops of natural stepping**, each rerun and attributed by the tests
+  of :mod:`.stops` (:func:`~driveline.studies.stops.stop_mechanisms`): a
+  fold in the failing step, or the remedy (a smaller step, more Newton
+  iterations, more samples) that passes it; whether a grazing of the exact
+  branch (or of the HBM branch's own contacts) lies inside the failing step,
+  and whether a remedy steps across it;
+* **the grazings of the exact solver** (:func:`~driveline.studies.unsmoothed.exact_branch`):
+  every contact born or vanishing in the period, not only the global extremes
+  of delta2 reaching a contact point;
+* **the pseudo-arclength branch of Model III** at each N: its folds
+  (:func:`~driveline.hbm.locate_folds`), the coexisting sheets, every change
+  of the number of unstable Hill multipliers (bisected on the branch,
+  :func:`~driveline.hbm.stability_changes`), classified by the multiplier that
+  crosses and located against the folds (:func:`classify_changes`);
+* **Hill against the monodromy**: at a grid of frequencies, on every sheet of
+  the branch, the periodic orbit of the time integration nearest the HBM
+  orbit (:func:`driveline.ns.periodic_orbit`, stable or not) with its
+  monodromy's multipliers, set against Hill's (:func:`hill_check`).
+
+:func:`findings` writes the chapter's prose from these tables.
 """
 
 from __future__ import annotations
@@ -21,15 +35,40 @@ import pandas as pd
 
 from .. import hbm, ns, parallel
 from ..cache import cached
-from ..claims import claims_frame
+from ..claims import claims_frame, load_claims, verdict
 from ..hbm import locate_folds
 from ..paper import Driveline
 from ..params import DrivelineParams
 from ._base import Study, crossings, paper_params
-from .feasibility_study import BASE, MODELS, RANGE
+from .feasibility_study import BASE, RANGE
+from .stops import NATURAL, stop_mechanisms, summary
+from .unsmoothed import exact_branch
 
-__all__ = ["sheet_counts", "stability_changes", "grazing_events",
-           "failure_diagnosis", "natural_failures", "reversal", "why_hbm_fails"]
+__all__ = ["sheet_counts", "stability_changes", "grazing_events", "failure_diagnosis", "reversal",
+           "crossing_kind", "classify_changes", "hill_check", "between_folds", "stops_table", "why_claims", "findings",
+           "why_hbm_fails", "STOP_PROCEDURES", "HILL_GRID", "FOLD_MATCH", "SAME_ORBIT", "DISTINCT_ORBIT", "MOST_BETWEEN", "RESOLVED"]
+
+#: the natural-stepping procedures whose stops the study tests by default: the base one and the one with
+#: 200 Newton iterations
+STOP_PROCEDURES: tuple[str, ...] = (BASE.label, "200 iterations")
+
+#: the frequencies of the Hill-monodromy check
+HILL_GRID: tuple[float, ...] = tuple(float(w) for w in np.round(np.linspace(0.75, 1.2, 10), 6))
+
+#: a change of stability within this distance in omega_bar of a located fold is at that fold
+FOLD_MATCH = 1e-4
+
+#: an orbit of the time integration within this relative distance of the HBM orbit is the same orbit
+SAME_ORBIT = 0.05
+
+#: a crossing multiplier within this distance of the unit circle (in |multiplier|) is resolved
+RESOLVED = 1e-2
+
+#: two orbits of the shooting within this relative distance of each other are one orbit
+DISTINCT_ORBIT = 1e-6
+
+#: the most frequencies between folds (where sheets coexist) added to the Hill-monodromy check per branch
+MOST_BETWEEN = 6
 
 
 def sheet_counts(sw: hbm.HBMSweep, grid: np.ndarray) -> np.ndarray:
@@ -56,11 +95,8 @@ def sheet_counts(sw: hbm.HBMSweep, grid: np.ndarray) -> np.ndarray:
 
 
 def stability_changes(sw: hbm.HBMSweep) -> pd.DataFrame:
-    """Every change of Hill stability along the branch, classified by the multiplier that crosses.
-
-    At the unstable point of each change, the exponent of largest real part
-    gives the multiplier mu = exp(s T): near +1 a fold (saddle-node), near -1 a
-    period doubling, else a Neimark-Sacker bifurcation (a complex pair).
+    """Every change of Hill stability along the branch: :func:`driveline.hbm.stability_changes` (bisected on
+    the branch, classified by the multiplier that crosses), with the direction of each change.
 
     Parameters
     ----------
@@ -70,25 +106,15 @@ def stability_changes(sw: hbm.HBMSweep) -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        Every change of Hill stability along the branch, classified by the multiplier that crosses.
+        The columns of :func:`driveline.hbm.stability_changes` and ``to``:
+        "unstable" where the count of unstable multipliers grows, "stable"
+        where it falls to zero, "less unstable" where it falls to another
+        nonzero count.
     """
-    rows = []
-    pts = sw.points
-    for i in range(len(pts) - 1):
-        a, b = pts[i], pts[i + 1]
-        if a.stable is None or b.stable is None or a.stable == b.stable:
-            continue
-        u = b if not b.stable else a
-        if u.exponents is None:
-            hbm.stability(u)
-        s = u.exponents[int(np.argmax(u.exponents.real))]
-        mu = np.exp(s * u.period)
-        ang = abs(float(np.angle(mu)))
-        kind = "fold" if ang < 0.1 else ("period doubling" if ang > math.pi - 0.1 else "Neimark-Sacker")
-        rows.append({"omega_bar": 0.5 * (a.omega_bar + b.omega_bar), "index": i,
-                     "to": "unstable" if a.stable else "stable", "multiplier_abs": float(abs(mu)),
-                     "multiplier_arg_rad": float(np.angle(mu)), "kind": kind})
-    return pd.DataFrame(rows, columns=["omega_bar", "index", "to", "multiplier_abs", "multiplier_arg_rad", "kind"])
+    ch = hbm.stability_changes(sw)
+    to = ["unstable" if a > b else ("stable" if a == 0 else "less unstable")
+          for b, a in zip(ch["unstable_before"], ch["unstable_after"])]
+    return ch.assign(to=to)
 
 
 def grazing_events(frame: pd.DataFrame, half_gap: float) -> pd.DataFrame:
@@ -173,33 +199,6 @@ def _evidence(q: hbm.HBMResult, with_ns: bool = False) -> dict[str, Any]:
     return out
 
 
-def natural_failures(params: DrivelineParams, harmonics: tuple[int, ...]) -> pd.DataFrame:
-    """Where the base natural-stepping procedure stops, for each model and N, with the evidence there.
-
-    Parameters
-    ----------
-    params : DrivelineParams
-        The driveline's parameters.
-    harmonics : tuple[int, ...]
-        The numbers of harmonics N.
-
-    Returns
-    -------
-    DataFrame
-        Where the base natural-stepping procedure stops, for each model and N, with the evidence there.
-    """
-    rows = []
-    for key, cls in MODELS.items():
-        for N in harmonics:
-            sw = BASE.sweep(Driveline(params, cls), N)
-            if not sw.failures:
-                continue
-            last = sw.points[-1]
-            rows.append({"model": key, "harmonics": N, "omega_bar_failed": sw.failures[0].omega_bar,
-                         "message": sw.failures[0].message, **_evidence(last)})
-    return pd.DataFrame(rows)
-
-
 def _outgoing(sw: hbm.HBMSweep) -> hbm.HBMSweep:
     """The path up to its largest omega_bar, for a sweep that turned back through its start."""
     if sw.status != 4:
@@ -249,19 +248,235 @@ def reversal(sw: hbm.HBMSweep, every: int = 5) -> dict[str, Any]:
             "retrace_max": float(max(d)), "median_step": float(np.median(np.sqrt(L2)))}
 
 
-def _branch_task(params: DrivelineParams, harmonics: int, grid: np.ndarray, with_figure: bool) -> dict[str, Any]:
+def crossing_kind(multiplier: complex, tol: float = 0.1) -> str:
+    """The bifurcation a Floquet multiplier on the unit circle signals, by its argument.
+
+    Parameters
+    ----------
+    multiplier : complex
+        The multiplier that crosses the unit circle.
+    tol : float, optional
+        The largest distance in argument [rad] from 0 (or from pi) still read
+        as +1 (or -1); default ``0.1``.
+
+    Returns
+    -------
+    str
+        "fold" (near +1: a saddle-node), "period doubling" (near -1) or
+        "Neimark-Sacker" (a complex pair).
+    """
+    ang = abs(float(np.angle(complex(multiplier))))
+    return "fold" if ang < tol else ("period doubling" if ang > math.pi - tol else "Neimark-Sacker")
+
+
+def classify_changes(changes: pd.DataFrame, folds: pd.DataFrame, tol: float = FOLD_MATCH) -> pd.DataFrame:
+    """Each change of stability classified by its crossing multiplier and located against the folds.
+
+    Parameters
+    ----------
+    changes : DataFrame
+        :func:`driveline.hbm.stability_changes` of a branch (``omega_bar``,
+        ``multiplier_abs``, ``multiplier_arg_rad``, ...).
+    folds : DataFrame
+        :func:`driveline.hbm.locate_folds` of the same branch.
+    tol : float, optional
+        A change within this distance in omega_bar of a fold is at the fold;
+        default :data:`FOLD_MATCH`.
+
+    Returns
+    -------
+    DataFrame
+        ``changes`` with ``kind`` set by :func:`crossing_kind`,
+        ``nearest_fold_omega_bar``, ``fold_distance`` (NaN without folds) and
+        ``at_fold`` (``fold_distance <= tol``) and ``crossing_resolved``
+        (the multiplier nearest the unit circle at the located change lies
+        within :data:`RESOLVED` of it: else the count jumps there without a
+        multiplier on the circle, and the kind is not that of a crossing).
+    """
+    out = changes.copy()
+    mu = out["multiplier_abs"].to_numpy(float) * np.exp(1j * out["multiplier_arg_rad"].to_numpy(float))
+    out["kind"] = [crossing_kind(m) for m in mu]
+    wf = folds["omega_bar"].to_numpy(float) if len(folds) else np.empty(0)
+    near, dist = [], []
+    for w in out["omega_bar"].to_numpy(float):
+        j = int(np.argmin(np.abs(wf - w))) if len(wf) else None
+        near.append(np.nan if j is None else float(wf[j]))
+        dist.append(np.nan if j is None else abs(float(wf[j]) - w))
+    out["nearest_fold_omega_bar"] = near
+    out["fold_distance"] = dist
+    out["at_fold"] = np.asarray(dist, float) <= tol
+    out["crossing_resolved"] = np.abs(out["multiplier_abs"].to_numpy(float) - 1.0) <= RESOLVED
+    return out
+
+
+def _state0(q: Any) -> np.ndarray:
+    """(displacements, velocities) of an HBM solution at t = 0."""
+    t0 = np.array([0.0])
+    return np.concatenate([q(t0)[:, 0], q.velocity(t0)[:, 0]])
+
+
+def hill_check(system: Any, sw: hbm.HBMSweep, grid: tuple[float, ...] = HILL_GRID,
+               steps_per_period: int | None = None, points_per_mode: int = 48) -> pd.DataFrame:
+    """Hill's stability of every sheet of a branch set against the monodromy of the time integration.
+
+    At each omega_bar of ``grid``, every solution of the branch there
+    (:meth:`~driveline.hbm.HBMSweep.at`) gets Hill's multipliers
+    (:func:`driveline.hbm.stability`), and :func:`driveline.ns.periodic_orbit`
+    (shooting, stable or not) starts from its state at t = 0: the orbit it
+    converges to carries the multipliers of its monodromy.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system of the branch (the time integration's).
+    sw : hbm.HBMSweep
+        The branch (an arclength sweep).
+    grid : tuple of float, optional
+        The frequencies; default :data:`HILL_GRID`.
+    steps_per_period : int or None, optional
+        RK4 steps per period of the shooting; default (None)
+        :func:`driveline.ns.default_steps`.
+    points_per_mode : int, optional
+        As in :func:`driveline.ns.periodic_orbit`; default ``48``.
+
+    Returns
+    -------
+    DataFrame
+        One row per solution: ``omega_bar``, ``sheet`` (its order along the
+        path), ``sheets`` (how many at that omega_bar), ``hbm_delta2_min_m``
+        (NaN for a system without one), ``hill_unstable``,
+        ``hill_max_abs`` (the largest |multiplier|), ``ns_converged``,
+        ``ns_unstable``, ``ns_max_abs``, ``orbit_distance_rel`` (the largest
+        distance of the shooting's displacements from the HBM's over the
+        period, relative to the HBM's largest peak-to-peak displacement),
+        ``same_orbit`` (within :data:`SAME_ORBIT`), ``ns_orbit`` (which of the
+        distinct orbits the shooting found at that omega_bar, -1 if it did not
+        converge: two orbits within :data:`DISTINCT_ORBIT` of each other are
+        one), ``ns_orbits`` (how many distinct ones), ``agree`` (converged,
+        with the same count of unstable multipliers as Hill's) and
+        ``ns_seconds``.
+    """
+    rows = []
+    for w in grid:
+        sols = sw.at(float(w))
+        orbits: list[np.ndarray] = []   # the distinct orbits the shooting found at this frequency
+        first = len(rows)
+        for k, q in enumerate(sols):
+            hbm.stability(q)
+            r = ns.periodic_orbit(system, float(w), _state0(q), steps_per_period, points_per_mode)
+            n = q.coefficients.shape[0]
+            dist, orbit = np.nan, -1
+            if r.success and r.y.shape[1]:
+                x = q(r.t)
+                ptp = float(np.max(np.ptp(x, axis=1))) or 1.0
+                dist = float(np.max(np.abs(r.y[:n] - x))) / ptp
+                same = [j for j, o in enumerate(orbits) if o.shape == r.y[:n].shape
+                        and float(np.max(np.abs(o - r.y[:n]))) / ptp <= DISTINCT_ORBIT]
+                if same:
+                    orbit = same[0]
+                else:
+                    orbits.append(r.y[:n].copy())
+                    orbit = len(orbits) - 1
+            try:
+                d2 = float(q.stats()["delta2_min"])
+            except KeyError:
+                d2 = np.nan
+            mu_n = np.abs(r.multipliers) if r.multipliers is not None else np.array([np.nan])
+            rows.append({"omega_bar": float(w), "sheet": k, "sheets": len(sols), "hbm_delta2_min_m": d2,
+                         "hill_unstable": int(q.unstable_multipliers),
+                         "hill_max_abs": float(np.max(np.abs(q.multipliers))), "ns_converged": bool(r.success),
+                         "ns_unstable": int(r.unstable_multipliers) if r.success else -1,
+                         "ns_max_abs": float(np.max(mu_n)), "orbit_distance_rel": dist,
+                         "same_orbit": bool(np.isfinite(dist) and dist <= SAME_ORBIT), "ns_orbit": orbit,
+                         "agree": bool(r.success and q.unstable_multipliers == r.unstable_multipliers),
+                         "ns_seconds": float(r.elapsed)})
+        for row in rows[first:]:
+            row["ns_orbits"] = len(orbits)
+    cols = ["omega_bar", "sheet", "sheets", "hbm_delta2_min_m", "hill_unstable", "hill_max_abs", "ns_converged",
+            "ns_unstable", "ns_max_abs", "orbit_distance_rel", "same_orbit", "ns_orbit", "ns_orbits", "agree",
+            "ns_seconds"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def between_folds(sw: hbm.HBMSweep, folds: pd.DataFrame, most: int = MOST_BETWEEN) -> tuple[float, ...]:
+    """Frequencies where the branch has coexisting sheets: the midpoints of consecutive folds with three
+    sheets or more there, at most ``most`` of them (evenly chosen).
+
+    Parameters
+    ----------
+    sw : hbm.HBMSweep
+        The branch.
+    folds : DataFrame
+        Its folds (:func:`driveline.hbm.locate_folds`).
+    most : int, optional
+        The most frequencies returned; default :data:`MOST_BETWEEN`.
+
+    Returns
+    -------
+    tuple of float
+        The frequencies, increasing (rounded to 6 decimals).
+    """
+    w = np.sort(folds["omega_bar"].to_numpy(float)) if len(folds) else np.empty(0)
+    mids = np.round(0.5 * (w[:-1] + w[1:]), 6)
+    mids = mids[sheet_counts(sw, mids) >= 3] if len(mids) else mids
+    if len(mids) > most:
+        mids = mids[np.unique(np.round(np.linspace(0, len(mids) - 1, most)).astype(int))]
+    return tuple(float(m) for m in mids)
+
+
+def stops_table(stops: pd.DataFrame) -> pd.DataFrame:
+    """The stops of :func:`~driveline.studies.stops.stop_mechanisms` as a table that writes to CSV.
+
+    Parameters
+    ----------
+    stops : DataFrame
+        One row per stop.
+
+    Returns
+    -------
+    DataFrame
+        The same rows; every list-valued column (the Newton histories) as
+        text (values separated by spaces, 4 significant digits), and
+        ``grazing_in_step`` (a grazing of the exact branch, or a change of the
+        HBM branch's own crossings of +-b/2, inside the failing step).
+    """
+    out = stops.copy()
+    for col in out.columns:
+        if out[col].map(lambda v: isinstance(v, (list, tuple, np.ndarray))).any():
+            out[col] = out[col].map(lambda v: " ".join(f"{float(x):.4g}" for x in v)
+                                    if isinstance(v, (list, tuple, np.ndarray)) else v)
+    if len(out):
+        out["grazing_in_step"] = out["exact_grazing_between"].astype(bool) | out["hbm_grazing_between"].astype(bool)
+    else:
+        out["grazing_in_step"] = pd.Series(dtype=bool)
+    return out
+
+
+#: the columns of the compact table of the stops (the ``failures`` frame)
+FAILURE_COLUMNS = ["family", "procedure", "model", "harmonics", "omega_bar_last", "omega_bar_failed", "mechanism",
+                   "passing", "fold_between", "first_fold_omega_bar", "exact_grazing_omega_bar",
+                   "exact_grazing_distance", "exact_grazing_between", "hbm_grazing_between", "grazing_in_step",
+                   "grazing_crossed", "newton_outcome"]
+
+
+def _branch_task(params: DrivelineParams, harmonics: int, grid: np.ndarray, with_figure: bool,
+                 hill_grid: tuple[float, ...] | None) -> dict[str, Any]:
     """The branch evidence of one N (module level, so that workers can run it)."""
-    h = 0.5 * params.b
     full = hbm.sweep(Driveline(params), RANGE, harmonics=harmonics, n_time=hbm.default_n_time(harmonics))
     rev = reversal(full)
     sw = _outgoing(full)   # a path that turned back is analysed up to where it turned
     df = sw.to_frame()
-    folds = locate_folds(sw).assign(harmonics=harmonics)
-    out = {"folds": folds, "bifurcations": stability_changes(sw).assign(harmonics=harmonics),
-           "grazing": grazing_events(df, h).assign(harmonics=harmonics),
+    folds = locate_folds(sw)
+    changes = classify_changes(stability_changes(sw), folds)
+    out = {"folds": folds.assign(harmonics=harmonics), "bifurcations": changes.assign(harmonics=harmonics),
            "sheets": pd.DataFrame({"harmonics": harmonics, "omega_bar": grid, "sheets": sheet_counts(sw, grid)}),
-           "reversal": {"harmonics": harmonics, "status": full.status, "n_time": full.settings["n_time"],
-                        **rev}}
+           "reversal": {"harmonics": harmonics, "status": int(full.status), "n_time": full.settings["n_time"],
+                        "points": len(full.points), **rev}}
+    if hill_grid:
+        mids = between_folds(sw, folds)
+        hc = hill_check(Driveline(params), sw, tuple(hill_grid) + mids)
+        out["hill_check"] = hc.assign(harmonics=harmonics,
+                                      where=np.where(np.isin(hc["omega_bar"], mids), "between folds", "grid"))
     if with_figure:
         out["sweep"] = df.assign(case=f"N={harmonics}", harmonics=harmonics)
         if len(folds):
@@ -273,18 +488,90 @@ def _branch_task(params: DrivelineParams, harmonics: int, grid: np.ndarray, with
     return out
 
 
+def _counts(values: pd.Series) -> str:
+    """'3 fold, 2 iterations' from a column of labels (most frequent first)."""
+    return ", ".join(f"{n} {k}" for k, n in values.value_counts().items()) or "none"
+
+
+def why_claims(frames: dict[str, pd.DataFrame], harmonics: tuple[int, ...]) -> pd.DataFrame:
+    """The chapter's verdicts (extensions, scope "beyond"), each from the table that tests it.
+
+    Parameters
+    ----------
+    frames : dict of str to DataFrame
+        The study's frames: ``failures`` (the stops), ``bifurcations``,
+        ``folds``, ``hill_check``.
+    harmonics : tuple of int
+        The N of the branches.
+
+    Returns
+    -------
+    DataFrame
+        :func:`~driveline.claims.claims_frame` of the verdicts
+        ``natural_stops_mechanisms``, ``natural_stops_not_grazing``,
+        ``stability_changes_are_folds``, ``hill_matches_monodromy``,
+        ``folds_grow_with_N``.
+    """
+    claims = load_claims()
+    st, ch, fo, hc = (frames[k] for k in ("failures", "bifurcations", "folds", "hill_check"))
+    rows = []
+    if len(st):
+        un = int((st["mechanism"] == "unattributed").sum())
+        rows.append(verdict(
+            "natural_stops_mechanisms", f"{len(st)} stops: {_counts(st['mechanism'])}", holds=un == 0,
+            note=f"{un} of {len(st)} stops without a separating test; procedures: "
+                 + ", ".join(dict.fromkeys(st["procedure"])), claims=claims))
+        graz = st["grazing_in_step"].astype(bool)
+        crossed = st["grazing_crossed"].astype(bool)
+        ok = int((~graz | crossed).sum())
+        rows.append(verdict(
+            "natural_stops_not_grazing",
+            f"{ok} of {len(st)} stops: {int((~graz).sum())} with no grazing inside the failing step, "
+            f"{int((graz & crossed).sum())} where a remedy passes the grazing inside it",
+            holds=ok == len(st),
+            note=f"{int((graz & ~crossed).sum())} stops with a grazing inside the failing step that no remedy "
+                 "passes (grazing not refuted there; no test attributes a stop to grazing)", claims=claims))
+    if len(ch) or len(fo):
+        folds_ch = int((ch["kind"] == "fold").sum()) if len(ch) else 0
+        at = int(ch["at_fold"].astype(bool).sum()) if len(ch) else 0
+        rows.append(verdict(
+            "stability_changes_are_folds",
+            f"{len(ch)} changes of the unstable count on the Model III branches (N = "
+            f"{', '.join(str(int(n)) for n in harmonics)}): {_counts(ch['kind']) if len(ch) else 'none'}; "
+            f"{at} within {FOLD_MATCH:g} of a located fold",
+            holds=bool(len(ch) and folds_ch == len(ch) == at),
+            note=(f"largest distance of a change from its nearest fold: {ch['fold_distance'].max():.2g}; "
+                  f"{int((~ch['crossing_resolved'].astype(bool)).sum())} changes with no multiplier within "
+                  f"{RESOLVED:g} of the unit circle") if len(ch) and np.isfinite(ch["fold_distance"]).any() else "",
+            claims=claims))
+    if len(hc):
+        ag = int(hc["agree"].astype(bool).sum())
+        multi = hc[hc["sheets"] > 1].drop_duplicates(["harmonics", "omega_bar"])
+        rows.append(verdict(
+            "hill_matches_monodromy",
+            f"Hill's count of unstable multipliers equals the monodromy's of the shooting orbit at {ag} of "
+            f"{len(hc)} solutions; at the {len(multi)} frequencies with coexisting HBM sheets "
+            f"({int(multi['sheets'].sum())} sheets) the shooting found {int(multi['ns_orbits'].sum())} distinct "
+            "orbits", holds=ag == len(hc),
+            note=f"N = {_ns(dict.fromkeys(hc['harmonics']))}; shooting (ns.periodic_orbit) from each HBM sheet's "
+                 f"state at t = 0, converged at {int(hc['ns_converged'].astype(bool).sum())} of {len(hc)}, within "
+                 f"{SAME_ORBIT:g} (relative) of the HBM orbit at {int(hc['same_orbit'].astype(bool).sum())}",
+            claims=claims))
+    n_f = fo.groupby("harmonics").size().reindex(sorted(harmonics), fill_value=0) if len(fo) else \
+        pd.Series(0, index=sorted(harmonics))
+    grows = bool(np.all(np.diff(n_f.to_numpy()) >= 0) and n_f.iloc[-1] > n_f.iloc[0])
+    rows.append(verdict(
+        "folds_grow_with_N", ", ".join(f"N={int(k)}: {int(v)} folds" for k, v in n_f.items()), holds=grows,
+        note="", claims=claims))
+    return claims_frame(rows)
+
+
 @cached
 def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (6, 8, 10, 12),
-                  figure_harmonics: tuple[int, ...] = (8, 12), workers: int | None = None) -> Study:
+                  figure_harmonics: tuple[int, ...] = (8, 12), hill_harmonics: tuple[int, ...] = (8, 10, 12),
+                  hill_grid: tuple[float, ...] = HILL_GRID, stop_variants: tuple[str, ...] = ("I", "II", "III"),
+                  stop_procedures: tuple[str, ...] | None = STOP_PROCEDURES, workers: int | None = None) -> Study:
     """The evidence on why the sweeps fail (see the module docstring).
-
-    Each N: the pseudo-arclength branch of Model III at the paper's eps2
-    (64N samples, stability by Hill), its folds, sheets and stability changes,
-    its grazing events; the failures of the base natural procedure (all three
-    models) matched to the nearest fold and the nearest grazing event of the
-    Model III branch at the same N; for a branch that turns back through the
-    start of the range, whether it retraces itself (the folds, sheets and
-    events are then those of the path up to where it turned).
 
     Parameters
     ----------
@@ -295,47 +582,160 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
         The numbers of harmonics N studied; default ``(6, 8, 10, 12)``.
     figure_harmonics : tuple[int, ...], optional
         The N whose branches the figure draws; default ``(8, 12)``.
+    hill_harmonics : tuple[int, ...], optional
+        The N whose branches are checked against the monodromy; default ``(8, 10, 12)``.
+    hill_grid : tuple[float, ...], optional
+        The frequencies of that check; default :data:`HILL_GRID`.
+    stop_variants : tuple[str, ...], optional
+        The backlash models whose stops are tested; default ``("I", "II", "III")``.
+    stop_procedures : tuple[str, ...] or None, optional
+        The labels of the natural-stepping procedures whose stops are tested;
+        default :data:`STOP_PROCEDURES` (the base procedure and 200 Newton
+        iterations: every one of :data:`~driveline.studies.stops.NATURAL`
+        costs about 100 s on two cores); None every one.
     workers : int or None, optional
         Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
 
     Returns
     -------
     Study
-        The study: its frames (the numbers behind the figure, written by
-        :meth:`~driveline.studies.Study.write`), its claims and its settings.
+        The study: its frames (``stops``: every stop, tested; ``stop_summary``:
+        the attributions counted; ``failures``: the stops in short;
+        ``grazing``: the exact branch's grazings; ``exact_folds``; ``folds``,
+        ``bifurcations``, ``sheets``, ``reversal`` of the Model III branches;
+        ``hill_check``; ``sweep`` and ``at_fold`` for the figure), its
+        claims and its settings.
     """
     p = paper_params(params)
+    procs = NATURAL if stop_procedures is None else tuple(q for q in NATURAL if q.label in stop_procedures)
+    if stop_procedures is not None and len(procs) != len(stop_procedures):
+        raise ValueError(f"stop_procedures must be labels of {[q.label for q in NATURAL]}, got {stop_procedures!r}")
     grid = np.round(np.linspace(RANGE[0], RANGE[1], 1001), 10)
-    tasks = [(p, N, grid, N in figure_harmonics) for N in sorted(harmonics, reverse=True)]
+    tasks = [(p, N, grid, N in figure_harmonics, tuple(hill_grid) if N in hill_harmonics else None)
+             for N in sorted(harmonics, reverse=True)]
     with parallel.local_executor(workers) as ex:
-        parts = parallel.run(_branch_task, tasks, ex)
+        parts = parallel.run(_branch_task, tasks, ex, cost=[N ** 2 * (1 + 4 * (N in hill_harmonics))
+                                                            for N in sorted(harmonics, reverse=True)])
     parts = sorted(parts, key=lambda d: d["reversal"]["harmonics"])
     cat = {k: pd.concat([d[k] for d in parts if k in d], ignore_index=True)
-           for k in ("folds", "bifurcations", "grazing", "sheets", "sweep", "at_fold")
+           for k in ("folds", "bifurcations", "sheets", "sweep", "at_fold", "hill_check")
            if any(k in d for d in parts)}
-    folds_df, events_df = cat["folds"], cat["grazing"]
-    fails = natural_failures(p, harmonics)
-    for col, src in (("fold", folds_df), ("grazing", events_df)):
-        near, dist, what = [], [], []
-        for r in fails.itertuples():
-            g = src[src["harmonics"] == r.harmonics]
-            if len(g) == 0:
-                near.append(np.nan), dist.append(np.nan), what.append("")
-                continue
-            j = int(np.argmin(np.abs(g["omega_bar"].to_numpy() - r.omega_bar_failed)))
-            near.append(float(g["omega_bar"].iloc[j]))
-            dist.append(abs(float(g["omega_bar"].iloc[j]) - r.omega_bar_failed))
-            what.append(g["kind"].iloc[j] if col == "fold" else g["event"].iloc[j])
-        fails[f"nearest_{col}_omega_bar"] = near
-        fails[f"nearest_{col}_distance"] = dist
-        fails[f"nearest_{col}_kind"] = what
+    br = exact_branch(p)
+    stops = stops_table(stop_mechanisms(p, procs, tuple(stop_variants), tuple(harmonics), workers))
+    failures = stops[[c for c in FAILURE_COLUMNS if c in stops.columns]]
     at_fold = cat.get("at_fold", pd.DataFrame())
     if len(at_fold):
         at_fold = at_fold[at_fold["harmonics"] == figure_harmonics[0]]
+    hill = cat.get("hill_check", pd.DataFrame(columns=["omega_bar", "sheet", "sheets", "hill_unstable", "ns_unstable",
+                                                      "agree", "same_orbit", "ns_converged", "harmonics"]))
+    frames = {"stops": stops, "stop_summary": summary(stops), "failures": failures,
+              "grazing": br.grazing, "exact_folds": br.folds,
+              "folds": cat["folds"], "bifurcations": cat["bifurcations"], "sheets": cat["sheets"],
+              "reversal": pd.DataFrame([d["reversal"] for d in parts]), "hill_check": hill,
+              "sweep": cat.get("sweep", pd.DataFrame()), "at_fold": at_fold}
     m3 = Driveline(p).backlash
-    return Study("why", {"folds": folds_df, "bifurcations": cat["bifurcations"], "grazing": events_df,
-                         "sheets": cat["sheets"], "failures": fails,
-                         "reversal": pd.DataFrame([d["reversal"] for d in parts]),
-                         "sweep": cat.get("sweep", pd.DataFrame()), "at_fold": at_fold},
-                 claims_frame([]), {"harmonics": list(harmonics), "figure_harmonics": list(figure_harmonics),
-                                    "b_m": p.b, "B1_m": m3.B1, "B2_m": m3.B2, "eps2_m": p.eps2})
+    return Study("why", frames, why_claims(frames, tuple(harmonics)),
+                 {"harmonics": list(harmonics), "figure_harmonics": list(figure_harmonics),
+                  "hill_harmonics": list(hill_harmonics), "hill_grid": list(hill_grid),
+                  "stop_variants": list(stop_variants), "stop_procedures": [q.label for q in procs],
+                  "fold_match": FOLD_MATCH, "same_orbit": SAME_ORBIT, "exact_grazings": len(br.grazing),
+                  "b_m": p.b, "B1_m": m3.B1, "B2_m": m3.B2, "eps2_m": p.eps2})
+
+
+def _ns(values: Any) -> str:
+    return ", ".join(str(int(v)) for v in values)
+
+
+def findings(study: Study) -> str:
+    """The chapter's findings as Markdown, every number formatted from the study's tables.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`why_hbm_fails`'s study (or one read back from its results files).
+
+    Returns
+    -------
+    str
+        Markdown: one paragraph per finding, each naming the table it rests on.
+    """
+    fr, se = study.frames, study.settings
+    st, graz, ch, fo, hc = (fr.get(k, pd.DataFrame()) for k in ("failures", "grazing", "bifurcations", "folds",
+                                                                 "hill_check"))
+    out = []
+    if len(st):
+        procs = list(dict.fromkeys(st["procedure"]))
+        models = list(dict.fromkeys(st["model"]))
+        n_fold = int((st["mechanism"] == "fold").sum())
+        remedy = st[~st["mechanism"].isin(["fold", "unattributed"])]
+        un = int((st["mechanism"] == "unattributed").sum())
+        out.append(
+            f"**Every stop, tested.** The natural-stepping procedure{'s' if len(procs) > 1 else ''} "
+            + "; ".join(f"'{q}'" for q in procs) + f" stop{'s' if len(procs) == 1 else ''} {len(st)} times over "
+            f"Models {', '.join(models)} and N = {_ns(sorted(set(st['harmonics'])))}. "
+            f"At {n_fold} of them the first fold of the sheet being followed lies inside the failing step "
+            f"(mechanism *fold*: that sheet does not exist at the failing frequency); at {len(remedy)} a remedy "
+            f"passes the failing step on the same sheet ({_counts(remedy['mechanism']) if len(remedy) else 'none'}); "
+            f"{un} stop{'s are' if un != 1 else ' is'} left unattributed (no test separates a mechanism). "
+            "Table `stop_summary` counts them per procedure family and model.")
+        g = st["grazing_in_step"].astype(bool)
+        c = st["grazing_crossed"].astype(bool)
+        near = st["exact_grazing_distance"].to_numpy(float)
+        out.append(
+            f"**Grazing does not stop natural stepping.** The exact branch has {len(graz)} grazings (contacts born "
+            f"or vanishing in the period) in [{RANGE[0]:g}, {RANGE[1]:g}]. Of the {len(st)} stops, {int((~g).sum())} "
+            f"have no grazing inside the failing step, neither of the exact branch nor of the HBM branch's own "
+            f"crossings of $\\pm b/2$; at {int((g & c).sum())} a grazing lies inside it and a remedy steps across "
+            f"it on the same sheet, which refutes it as the cause there; {int((g & ~c).sum())} have a grazing "
+            "inside the failing step that no remedy passes"
+            + (" (all of them *fold* stops)" if (g & ~c).any() and (st.loc[g & ~c, "mechanism"] == "fold").all()
+               else "")
+            + f". The nearest exact grazing lies between {np.nanmin(near):.3g} and {np.nanmax(near):.3g} "
+            "in $\\bar\\omega$ from the failing frequency.")
+    if len(fo):
+        n_f = fo.groupby("harmonics").size().reindex(se["harmonics"], fill_value=0)
+        sh = fr.get("sheets", pd.DataFrame())
+        most = sh.groupby("harmonics")["sheets"].max().reindex(se["harmonics"], fill_value=0) if len(sh) else n_f * 0
+        out.append(
+            "**The branch folds more the more harmonics.** The pseudo-arclength branch of Model III folds "
+            + ", ".join(f"{int(v)} times at N = {int(k)}" for k, v in n_f.items())
+            + "; the most coexisting solutions at one frequency are "
+            + ", ".join(f"{int(v)} (N = {int(k)})" for k, v in most.items()) + " (table `folds`, `sheets`).")
+    if len(ch):
+        kinds = ch["kind"].value_counts()
+        at = int(ch["at_fold"].astype(bool).sum())
+        out.append(
+            f"**Stability changes, by their crossing multiplier.** Along these branches the count of unstable Hill "
+            f"multipliers changes {len(ch)} times (bisected on the branch): "
+            + ", ".join(f"{n} {k}" for k, n in kinds.items())
+            + (f" ({int((~ch['crossing_resolved'].astype(bool)).sum())} of them with no multiplier within "
+               f"{RESOLVED:g} of the unit circle at the located change: the count jumps there, and the kind is not "
+               "a crossing's)" if "crossing_resolved" in ch and (~ch["crossing_resolved"].astype(bool)).any() else "")
+            + f". {at} of the {len(ch)} lie within {se['fold_match']:g} in $\\bar\\omega$ of a located fold "
+            f"(the largest distance: {ch['fold_distance'].max():.2g}); "
+            + ("every stability change is a fold." if at == len(ch) and kinds.get("fold", 0) == len(ch) else
+               "so not every stability change is a fold.") + " Table `bifurcations`.")
+    if len(hc):
+        ag = int(hc["agree"].astype(bool).sum())
+        conv = int(hc["ns_converged"].astype(bool).sum())
+        same = int(hc["same_orbit"].astype(bool).sum())
+        uns = hc[hc["hill_unstable"] > 0]
+        bad = hc[~hc["agree"].astype(bool)]
+        multi = hc[hc["sheets"] > 1].drop_duplicates(["harmonics", "omega_bar"])
+        out.append(
+            f"**Hill against the monodromy.** At {hc['omega_bar'].nunique()} frequencies in "
+            f"[{hc['omega_bar'].min():.3g}, {hc['omega_bar'].max():.3g}] (a grid, and midpoints between folds where "
+            f"the branch has coexisting sheets), on every sheet of the branch at N = "
+            f"{_ns(dict.fromkeys(hc['harmonics']))} ({len(hc)} solutions, {len(uns)} of them unstable by Hill), "
+            f"shooting from the HBM orbit converges at {conv}, to an orbit within {se['same_orbit']:g} (relative) "
+            f"of the HBM orbit at {same}; Hill's count of unstable multipliers equals the monodromy's at {ag} of "
+            f"{len(hc)}."
+            + (f" Where the HBM has coexisting sheets ({len(multi)} frequencies, {int(multi['sheets'].sum())} "
+               f"sheets), the shooting finds {int(multi['ns_orbits'].sum())} distinct orbits"
+               + (f", and every disagreement ({len(bad)}) is a sheet Hill calls unstable whose shooting converges to "
+                  "a stable orbit" if len(bad) and (bad["hill_unstable"] > 0).all()
+                  and (bad["ns_unstable"] == 0).all() else "")
+               + ": the time integration has fewer orbits there than the harmonic balance has sheets, so Hill's "
+               "unstable middle sheets have no counterpart to check against." if len(multi) else "")
+            + " Table `hill_check`.")
+    return "\n\n".join(out)
