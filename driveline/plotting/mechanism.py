@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import matplotlib.pyplot as plt
+import matplotlib.transforms as mtransforms
 import numpy as np
+import pandas as pd
 from matplotlib.figure import Figure
 
 from ..studies import Study
@@ -15,12 +17,19 @@ from ._style import (
     use_book_style,
 )
 
-__all__ = ['why_hbm_fails']
+__all__ = ['why_hbm_fails', 'MECHANISM_COLOURS']
+
+#: the colour of each mechanism of a stop (:data:`driveline.studies.stops.MECHANISMS`)
+MECHANISM_COLOURS = {"fold": "black", "step": "tab:green", "iterations": "tab:purple", "sampling": "tab:brown",
+                     "step or iterations": "tab:red", "step or sampling": "tab:olive",
+                     "iterations or sampling": "tab:pink", "step or iterations or sampling": "tab:cyan",
+                     "unattributed": "0.6"}
 
 
 @for_the_page
 def why_hbm_fails(study: Study) -> Figure:
-    """The branch of Model III with its folds and grazing events (N as in the study), and delta2(t) at a fold.
+    """The branch of Model III with its folds, the exact branch's grazings and the stops of natural stepping
+    coloured by their tested mechanism (N as in the study), and delta2(t) at a fold.
 
     Parameters
     ----------
@@ -35,29 +44,44 @@ def why_hbm_fails(study: Study) -> Figure:
     use_book_style()
     df, folds, graz = study.frames["sweep"], study.frames["folds"], study.frames["grazing"]
     fails = study.frames["failures"]
+    if "harmonics" in graz.columns:   # results written before the grazings were the exact branch's
+        graz = graz.drop_duplicates("omega_bar")
+    mech = fails["mechanism"] if "mechanism" in fails.columns else pd.Series("not tested", index=fails.index)
+    kinds = [m for m in dict.fromkeys(mech)]
+    colour = {m: MECHANISM_COLOURS.get(m, f"C{i + 3}") for i, m in enumerate(kinds)}
     Ns = study.settings["figure_harmonics"]
-    fig = plt.figure(figsize=(6, 2.6 * (len(Ns) + 1) + 0.6), layout="constrained")
+    fig = plt.figure(figsize=(6, 2.6 * (len(Ns) + 1) + 0.9), layout="constrained")
     gs = fig.add_gridspec(len(Ns) + 1, 2)
     axes = [fig.add_subplot(gs[i, :]) for i in range(len(Ns))]
     for ax, N in zip(axes, Ns):
         d = df[df["harmonics"] == N]
-        sweep_lines(ax, d, "delta2_min", "tab:blue", "-", label=r"$\delta_{2,\min}$ (HBM branch)")
+        sweep_lines(ax, d, "delta2_min", "tab:blue", "-", label=r"$\delta_{2,\min}$ (HBM branch, Model III)")
         f = folds[folds["harmonics"] == N]
         ax.plot(f["omega_bar"], f["delta2_min"] * MM, "k|", ms=14, mew=1.5, label="folds")
-        g = graz[graz["harmonics"] == N]
-        for w in g["omega_bar"]:
-            ax.axvline(w, color="tab:orange", lw=0.8, alpha=0.8)
-        for r in fails[fails["harmonics"] == N].itertuples():
-            ax.axvline(r.omega_bar_failed, color="tab:red", ls="--", lw=1.2)
-        ax.plot([], [], color="tab:orange", lw=0.8, label="grazing events")
-        ax.plot([], [], color="tab:red", ls="--", label="natural stepping stops")
+        # the exact branch's grazings: ticks along the top edge
+        top = mtransforms.blended_transform_factory(ax.transData, ax.transAxes)
+        ax.plot(graz["omega_bar"], np.full(len(graz), 0.97), "|", color="tab:orange", ms=8, mew=1.0,
+                transform=top, clip_on=True, label="grazings of the exact branch")
+        # the stops of natural stepping at this N: triangles along the bottom edge, by mechanism
+        here = fails["harmonics"] == N
+        for m in kinds:
+            sel = here & (mech == m)
+            ax.plot(fails.loc[sel, "omega_bar_failed"], np.full(int(sel.sum()), 0.05), "v", color=colour[m],
+                    ms=7, mec="k", mew=0.5, transform=top, clip_on=True, label=f"stop: {m}")
         band_lines(ax, study.settings["b_m"])
         ax.set_xlim(0.7, 1.25)
+        lo, hi = ax.get_ylim()
+        ax.set_ylim(lo - 0.12 * (hi - lo), hi + 0.12 * (hi - lo))   # room for the ticks and the stops
         ax.set_ylabel(r"$\delta_{2,\min}$ [mm]")
         ax.set_title(f"N = {N}", fontsize=10)
     axes[-1].set_xlabel(r"$\bar\omega$")
-    # one legend for the branch panels, above them: the branch fills every corner of each
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside upper center", ncol=2, fontsize=8)
+    # one legend for the branch panels, above them (the branch fills every corner of each); every
+    # mechanism once, whichever panel it occurs in
+    handles = {}
+    for ax in axes:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.legend(list(handles.values()), list(handles), loc="outside upper center", ncol=2, fontsize=8)
     at = study.frames["at_fold"]
     if len(at):
         full, zoom = fig.add_subplot(gs[-1, 0]), fig.add_subplot(gs[-1, 1])
