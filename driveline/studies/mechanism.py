@@ -569,7 +569,6 @@ def why_claims(frames: dict[str, pd.DataFrame], harmonics: tuple[int, ...]) -> p
 @cached
 def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (6, 8, 10, 12),
                   figure_harmonics: tuple[int, ...] = (8, 12), hill_harmonics: tuple[int, ...] = (8, 10, 12),
-                  hill_grid: tuple[float, ...] = HILL_GRID, stop_variants: tuple[str, ...] = ("I", "II", "III"),
                   stop_procedures: tuple[str, ...] | None = STOP_PROCEDURES, workers: int | None = None) -> Study:
     """The evidence on why the sweeps fail (see the module docstring).
 
@@ -583,11 +582,8 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
     figure_harmonics : tuple[int, ...], optional
         The N whose branches the figure draws; default ``(8, 12)``.
     hill_harmonics : tuple[int, ...], optional
-        The N whose branches are checked against the monodromy; default ``(8, 10, 12)``.
-    hill_grid : tuple[float, ...], optional
-        The frequencies of that check; default :data:`HILL_GRID`.
-    stop_variants : tuple[str, ...], optional
-        The backlash models whose stops are tested; default ``("I", "II", "III")``.
+        The N whose branches are checked against the monodromy (at :data:`HILL_GRID` and between the
+        folds, :func:`between_folds`); default ``(8, 10, 12)``.
     stop_procedures : tuple[str, ...] or None, optional
         The labels of the natural-stepping procedures whose stops are tested;
         default :data:`STOP_PROCEDURES` (the base procedure and 200 Newton
@@ -607,6 +603,7 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
         claims and its settings.
     """
     p = paper_params(params)
+    hill_grid, stop_variants = HILL_GRID, ("I", "II", "III")
     procs = NATURAL if stop_procedures is None else tuple(q for q in NATURAL if q.label in stop_procedures)
     if stop_procedures is not None and len(procs) != len(stop_procedures):
         raise ValueError(f"stop_procedures must be labels of {[q.label for q in NATURAL]}, got {stop_procedures!r}")

@@ -1,0 +1,117 @@
+"""The why-HBM-fails study's tests (driveline.studies.mechanism): Hill against the monodromy on a Duffing
+oscillator's three sheets, the classification of a crossing multiplier, the location of changes against
+folds, and the findings and verdicts formatted from the tables."""
+
+import re
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import driveline as dl
+from driveline import hbm
+from driveline.studies import Study
+from driveline.studies import mechanism as me
+
+
+@pytest.fixture(scope="module")
+def duffing():
+    duff = dl.DuffingOscillator(gamma=1.0, F=0.3)
+    sw = hbm.sweep(duff, (0.5, 2.5), harmonics=3, step=0.02, stability="every")
+    assert sw.success
+    return duff, sw, hbm.locate_folds(sw)
+
+
+def test_hill_count_equals_the_monodromy_on_every_sheet_of_the_duffing(duffing):
+    duff, sw, folds = duffing
+    mids = me.between_folds(sw, folds)
+    assert len(mids) == 1   # one stretch with three sheets, between the two folds
+    hc = me.hill_check(duff, sw, (1.0,) + mids, steps_per_period=512)
+    one, three = hc[hc["omega_bar"] == 1.0], hc[hc["omega_bar"] == mids[0]]
+    assert len(one) == 1 and len(three) == 3 and (three["sheets"] == 3).all()
+    assert hc["ns_converged"].all() and hc["agree"].all() and hc["same_orbit"].all()
+    # the middle sheet is unstable by one multiplier, by Hill and by the shooting orbit's monodromy
+    assert list(three["hill_unstable"]) == [0, 1, 0] == list(three["ns_unstable"])
+    # three distinct orbits of the time integration where the harmonic balance has three sheets
+    assert (three["ns_orbits"] == 3).all() and sorted(three["ns_orbit"]) == [0, 1, 2]
+    np.testing.assert_allclose(three["hill_max_abs"], three["ns_max_abs"], rtol=1e-3)
+
+
+@pytest.mark.parametrize("mu, kind", [(1.0001, "fold"), (np.exp(0.05j), "fold"), (-1.0, "period doubling"),
+                                      (np.exp(3.1j), "period doubling"), (np.exp(1.0j), "Neimark-Sacker"),
+                                      (1.2 * np.exp(-2.0j), "Neimark-Sacker")])
+def test_a_crossing_multiplier_is_classified_by_its_argument(mu, kind):
+    assert me.crossing_kind(mu) == kind
+
+
+def test_changes_are_located_against_the_folds():
+    ch = pd.DataFrame({"omega_bar": [1.0, 1.5, 2.0], "multiplier_abs": [1.0, 1.0, 0.98],
+                       "multiplier_arg_rad": [0.0, np.pi, 1.0]})
+    folds = pd.DataFrame({"omega_bar": [1.00005, 1.6]})
+    out = me.classify_changes(ch, folds, tol=1e-4)
+    assert list(out["kind"]) == ["fold", "period doubling", "Neimark-Sacker"]
+    np.testing.assert_allclose(out["fold_distance"], [5e-5, 0.1, 0.4])
+    assert list(out["at_fold"]) == [True, False, False]
+    assert list(out["crossing_resolved"]) == [True, True, False]
+    none = me.classify_changes(ch, pd.DataFrame(columns=["omega_bar"]))
+    assert none["fold_distance"].isna().all() and not none["at_fold"].any()
+
+
+def test_the_stops_table_writes_to_csv(tmp_path):
+    stops = pd.DataFrame({"newton_history_rel": [[1.0, 0.5], [2.0]], "exact_grazing_between": [True, False],
+                          "hbm_grazing_between": [False, False], "mechanism": ["fold", "iterations"]})
+    out = me.stops_table(stops)
+    assert list(out["newton_history_rel"]) == ["1 0.5", "2"]
+    assert list(out["grazing_in_step"]) == [True, False]
+    out.to_csv(tmp_path / "s.csv", index=False)
+    assert pd.read_csv(tmp_path / "s.csv")["newton_history_rel"].tolist() == ["1 0.5", "2"]
+
+
+def _study():
+    failures = pd.DataFrame({
+        "procedure": ["base"] * 3 + ["200 iterations"], "model": ["I", "II", "III", "III"],
+        "harmonics": [8, 8, 10, 12], "omega_bar_failed": [0.855, 0.855, 0.87, 0.865],
+        "mechanism": ["iterations", "iterations", "fold", "fold"],
+        "grazing_in_step": [True, False, True, True], "grazing_crossed": [True, False, False, False],
+        "exact_grazing_distance": [0.001, 0.02, 0.003, 0.004]})
+    folds = pd.DataFrame({"harmonics": [8, 8, 10, 10, 10, 10], "omega_bar": [1.07, 1.08, 1.0, 1.01, 1.1, 1.11]})
+    bif = pd.DataFrame({"harmonics": [8, 8, 10], "omega_bar": [1.07, 1.08, 1.05], "kind": ["fold", "fold",
+                        "Neimark-Sacker"], "fold_distance": [0.0, 0.0, 0.04], "at_fold": [True, True, False],
+                        "crossing_resolved": [True, True, False]})
+    hill = pd.DataFrame({"harmonics": 8, "omega_bar": [0.8, 1.075, 1.075, 1.075], "sheet": [0, 0, 1, 2],
+                         "sheets": [1, 3, 3, 3], "hill_unstable": [0, 0, 1, 0], "ns_unstable": [0, 0, 0, 0],
+                         "ns_converged": True, "same_orbit": True, "agree": [True, True, False, True],
+                         "ns_orbits": [1, 1, 1, 1]})
+    sheets = pd.DataFrame({"harmonics": [6, 8, 10], "omega_bar": 1.0, "sheets": [1, 3, 3]})
+    grazing = pd.DataFrame({"omega_bar": [0.78, 0.86, 1.1], "events_before": [0, 1, 2], "events_after": [1, 2, 1]})
+    frames = {"failures": failures, "folds": folds, "bifurcations": bif, "hill_check": hill, "sheets": sheets,
+              "grazing": grazing}
+    settings = {"harmonics": [6, 8, 10], "fold_match": me.FOLD_MATCH, "same_orbit": me.SAME_ORBIT}
+    return Study("why", frames, me.why_claims(frames, (6, 8, 10)), settings)
+
+
+def test_the_findings_are_the_tables_numbers():
+    s = _study()
+    text = me.findings(s)
+    assert "stop 4 times over Models I, II, III" in text
+    assert "At 2 of them the first fold" in text and "at 2 a remedy passes" in text
+    assert "3 grazings" in text and "Of the 4 stops, 1 have no grazing" in text
+    assert "at 1 a grazing lies inside it and a remedy steps across" in text and "2 have a grazing" in text
+    assert "0 times at N = 6, 2 times at N = 8, 4 times at N = 10" in text
+    assert "changes 3 times" in text and "2 fold, 1 Neimark-Sacker" in text and "2 of the 3 lie within" in text
+    assert "not every stability change is a fold" in text
+    assert "equals the monodromy's at 3 of 4" in text and "every disagreement (1)" in text
+    # no number in the prose that is not in a table or a setting
+    assert not re.search(r"\bnan\b", text)
+
+
+def test_the_verdicts_follow_the_tables():
+    c = _study().claims.set_index("claim")
+    assert c.loc["natural_stops_mechanisms", "status"] == "confirmed"
+    assert c.loc["natural_stops_not_grazing", "status"] == "qualified"
+    assert c.loc["natural_stops_not_grazing", "ours"].startswith("2 of 4 stops")
+    assert c.loc["stability_changes_are_folds", "status"] == "qualified"
+    assert c.loc["hill_matches_monodromy", "status"] == "qualified"
+    assert "3 of 4 solutions" in c.loc["hill_matches_monodromy", "ours"]
+    assert c.loc["folds_grow_with_N", "status"] == "confirmed"
+    assert set(c["status"]) <= {"confirmed", "qualified"}
