@@ -679,7 +679,9 @@ def findings(study: Study) -> str:
         c = st["grazing_crossed"].astype(bool)
         near = st["exact_grazing_distance"].to_numpy(float)
         out.append(
-            f"**Grazing does not stop natural stepping.** The exact branch has {len(graz)} grazings (contacts born "
+            ("**Grazing does not stop natural stepping.**" if bool((~g | c).all()) else
+             f"**Grazing is refuted as the cause at {int((~g | c).sum())} of {len(st)} stops.**")
+            + f" The exact branch has {len(graz)} grazings (contacts born "
             f"or vanishing in the period) in [{RANGE[0]:g}, {RANGE[1]:g}]. Of the {len(st)} stops, {int((~g).sum())} "
             f"have no grazing inside the failing step, neither of the exact branch nor of the HBM branch's own "
             f"crossings of $\\pm b/2$; at {int((g & c).sum())} a grazing lies inside it and a remedy steps across "
@@ -694,7 +696,10 @@ def findings(study: Study) -> str:
         sh = fr.get("sheets", pd.DataFrame())
         most = sh.groupby("harmonics")["sheets"].max().reindex(se["harmonics"], fill_value=0) if len(sh) else n_f * 0
         out.append(
-            "**The branch folds more the more harmonics.** The pseudo-arclength branch of Model III folds "
+            ("**The branch folds more the more harmonics.**" if bool(np.all(np.diff(n_f.to_numpy()) >= 0)
+                                                                     and n_f.iloc[-1] > n_f.iloc[0])
+             else "**The number of folds does not grow with N throughout.**")
+            + " The pseudo-arclength branch of Model III folds "
             + ", ".join(f"{int(v)} times at N = {int(k)}" for k, v in n_f.items())
             + "; the most coexisting solutions at one frequency are "
             + ", ".join(f"{int(v)} (N = {int(k)})" for k, v in most.items()) + " (table `folds`, `sheets`).")
