@@ -835,7 +835,7 @@ def table4_display(study: Study) -> pd.DataFrame:
 
 
 def _mm(v: float) -> str:
-    return "n/a" if not np.isfinite(v) else f"{v * 1e3:.2g}"
+    return "n/a" if not np.isfinite(v) else f"{v * 1e3:.3g}"
 
 
 def table4_findings(study: Study) -> str:
@@ -863,7 +863,7 @@ def table4_findings(study: Study) -> str:
             parts.append(f"N = {int(N)}: no natural setting accomplished the sweep")
             continue
         lo_, hi_ = np.nanmin(v), np.nanmax(v)
-        rng = _mm(lo_) if np.isclose(lo_, hi_, rtol=0.05) else f"{_mm(lo_)}-{_mm(hi_)}"
+        rng = _mm(lo_) if np.isclose(lo_, hi_, rtol=0.05) else f"{_mm(lo_)} to {_mm(hi_)}"
         parts.append(f"N = {int(N)}: {rng} mm (paper {_mm(paper)} mm"
                      + (", at the search floor" if g["at_smallest_tried"].any() else "") + ")")
     lines.append("- **Natural stepping, over its settings** (" + ", ".join(natural) + "), needs: "
@@ -872,7 +872,7 @@ def table4_findings(study: Study) -> str:
     for proc, g in others.groupby("procedure", sort=False):
         v = g["eps2_min_m"].to_numpy(float)
         if np.isfinite(v).any():
-            lines.append(f"- **{proc}** needs {_mm(np.nanmin(v))}-{_mm(np.nanmax(v))} mm over N = "
+            lines.append(f"- **{proc}** needs {_mm(np.nanmin(v))} to {_mm(np.nanmax(v))} mm over N = "
                          + ", ".join(str(int(N)) for N in g["harmonics"])
                          + (f" ({int(g['at_smallest_tried'].sum())} of {len(g)} at the search floor, "
                             f"{study.settings['lo_m'] * 1e3:g} mm: bounds)" if g["at_smallest_tried"].any() else "")
@@ -912,7 +912,7 @@ def table4_findings(study: Study) -> str:
                 for r in sb.itertuples()) + ". Attributed: " + ", ".join(f"{k} {v}" for k, v in mech.items())
             + " of " + str(len(sb)) + (": a smaller step or a larger iteration budget passes where the base "
                                        "procedure stops, so the threshold is a property of its step and "
-                                       "iteration budget on the branch's steep stretch, not of a fold."
+                                       "iteration budget, not of a fold."
                                        if set(mech.index) <= {"step or iterations", "iterations", "step"}
                                        else "."))
     return "\n".join(lines)

@@ -1,10 +1,11 @@
 """What stops natural stepping: every stop of the procedure map put to tests that separate the mechanisms.
 
 The map (:func:`~driveline.studies.feasibility_study.procedure_map`) says
-where each natural-stepping procedure stops; :mod:`.mechanism` sets each stop
-beside the nearest fold and grazing event, which correlates but tests
-nothing. Here each stop is rerun and, from its last converged point, put to
-tests whose outcomes differ between the candidate mechanisms
+where each natural-stepping procedure stops; a stop beside a fold or a
+grazing event is a correlation, not a mechanism. Here each stop is rerun
+and, from its last converged point, put to tests whose outcomes differ
+between the candidate mechanisms (the why chapter, :mod:`.mechanism`, and
+the Table 4 study show them)
 (:func:`stop_tests`):
 
 * **Newton at the failing step, as taken**: its residual history, and
