@@ -13,6 +13,7 @@ module                      drawings (each named as the study it draws)
                             ``fig14_eps2_accuracy``
 ``mechanism``               ``why_hbm_fails``
 ``stops``                   none yet (the stop-mechanism tests are tables)
+``cusps``                   none (the fold cusps are tables of the Table 4 chapter)
 ``effect``                  ``exact_reference``, ``smoothing_convergence``, ``smoothing_effect``
 ``unsmoothed``              ``hbm_without_smoothing``
 ``maps``                    ``rattle_map`` (of a map's table: the book and the command line)
@@ -29,6 +30,7 @@ from __future__ import annotations
 from typing import Callable
 
 from . import (
+    cusps,
     effect,
     feasibility_study,
     hbm_sweeps,
@@ -77,7 +79,7 @@ from .smoothing import (
 from .unsmoothed import hbm_without_smoothing
 
 #: the drawing modules, in the order of the studies
-MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, stops, effect, unsmoothed,
+MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism, stops, cusps, effect, unsmoothed,
            maps)
 
 __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the_page", "show_claims",

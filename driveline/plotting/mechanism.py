@@ -17,7 +17,7 @@ from ._style import (
     use_book_style,
 )
 
-__all__ = ['why_hbm_fails', 'MECHANISM_COLOURS']
+__all__ = ['why_hbm_fails']
 
 #: the colour of each mechanism of a stop (:data:`driveline.studies.stops.MECHANISMS`)
 MECHANISM_COLOURS = {"fold": "black", "step": "tab:green", "iterations": "tab:purple", "sampling": "tab:brown",
