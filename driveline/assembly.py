@@ -677,8 +677,13 @@ class AssembledSystem(System):
 
     @property
     def x_scale(self) -> NDArray[np.float64]:
-        """A size per coordinate: half the clearance of a backlash, the gap of a contact, the static
-        twist of a shaft (its reduced mean load over its stiffness), at least 1e-3."""
+        """A size per coordinate, in the coordinate's own unit: half the clearance of a backlash, the gap
+        of a contact, the static twist of a shaft (its reduced mean load over its stiffness); where a
+        coordinate has none of these (a contact without gap, a shaft without mean load, or one whose
+        static twist is below 1e-3 of its vibration), the amplitude of its linear response
+        (:meth:`linear_amplitude`). So the scale follows the system's units: the same system in mm and
+        N·1e6 has the scales of its SI version times 1000."""
+        amp = self.linear_amplitude()
         out = np.empty(self.ndof)
         for i, name in enumerate(self.dof_names):
             _, kind, comp = self._rows[name]
@@ -687,10 +692,45 @@ class AssembledSystem(System):
             elif kind == "clearance":
                 out[i] = comp.law.half_gap
             elif kind == "contact":
-                out[i] = max(comp.law.gap, 1e-3 * (1e-3 if self._unit(name) == "m" else 1.0))
+                out[i] = comp.law.gap if comp.law.gap > 0 else amp[i]
             else:
                 k = comp.stiffness
-                out[i] = max(abs(self.excitation.mean[i]) / k, 1e-3) if k > 0 else 1e-3
+                static = abs(self.excitation.mean[i]) / k if k > 0 else 0.0
+                out[i] = static if static > 1e-3 * amp[i] else amp[i]
+        # a coordinate that neither loads nor excitation move: the largest scale of its unit
+        for i, name in enumerate(self.dof_names):
+            if not (np.isfinite(out[i]) and out[i] > 0):
+                same = [out[j] for j, n in enumerate(self.dof_names)
+                        if self._unit(n) == self._unit(name) and np.isfinite(out[j]) and out[j] > 0]
+                out[i] = max(same) if same else 1.0
+        return out
+
+    def linear_amplitude(self, omega_bar: NDArray | None = None) -> NDArray[np.float64]:
+        """Per coordinate, the largest amplitude of the engaged linear steady response to the excitation's
+        harmonics over ``omega_bar`` (default 11 frequencies in [0.5, 1.5]), in the coordinate's unit.
+
+        Parameters
+        ----------
+        omega_bar : array_like, optional
+            The frequencies.
+
+        Returns
+        -------
+        ndarray, shape (ndof,)
+            Zero where the excitation does not move the coordinate.
+        """
+        w_bar = np.linspace(0.5, 1.5, 11) if omega_bar is None else np.asarray(omega_bar, dtype=float)
+        K = self.linear_stiffness(True)
+        out = np.zeros(self.ndof)
+        for wb in w_bar:
+            for k, F in self.excitation.harmonics.items():
+                w = k * wb * self.omega_ref
+                A = K - w * w * self.M + 1j * w * self.C
+                try:
+                    X = np.linalg.solve(A, F)
+                except np.linalg.LinAlgError:
+                    X = np.linalg.lstsq(A, F, rcond=None)[0]
+                out = np.maximum(out, np.abs(X))
         return out
 
     def engaged_stiffness(self, sides: Mapping[str, int] | None = None) -> tuple[NDArray, NDArray]:
