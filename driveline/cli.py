@@ -1,4 +1,4 @@
-"""``python -m driveline``: list, run, book, check.
+"""``python -m driveline``: list, run, book, check, readme, map, profile.
 
 The commands::
 
@@ -14,6 +14,9 @@ The commands::
   check        regenerate every result into a temporary folder (a new, empty cache) and compare
                with data/results/; exit 1 with a readable diff on a regression
   readme       redraw the README's picture (docs/fig08.png, from data/results/) and its table
+  profile [CHAPTER ...]
+               each chapter's study timed in this process from an empty cache, with its solver
+               calls counted (hbm.sweep, ns.sweep, exact.branch, ...); default every chapter
   map FILE     the rattle map of a system file over frequency (or engine speed) and torque:
                writes <out>/<stem>_map.csv and .png; resumes an interrupted map
                --workers N: local processes (1: in this process, no pool); --dask ADDRESS|local;
@@ -34,6 +37,7 @@ Progress bars are shown only when standard error is a terminal.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import hashlib
 import inspect
 import os
@@ -255,6 +259,15 @@ def _execute(name: str, env: dict[str, str], values: dict[str, object] | None = 
             nbformat.write(nb, save)
 
 
+@contextlib.contextmanager
+def _pd_options():
+    """Wide tables printed whole."""
+    import pandas as pd
+
+    with pd.option_context("display.width", 250, "display.max_columns", 50):
+        yield
+
+
 def _unknown(name: str) -> int:
     print(f"unknown name {name!r}; valid names: {', '.join(c.name for c in REGISTRY)}", file=sys.stderr)
     return 2
@@ -311,6 +324,8 @@ def main(argv: list[str] | None = None) -> int:
     sub.add_parser("book", help="regenerate everything and build the site")
     sub.add_parser("check", help="regenerate and compare with data/results/")
     sub.add_parser("readme", help="redraw the README's picture and table from data/results/ and the registry")
+    pr = sub.add_parser("profile", help="each chapter's study timed from an empty cache, its solver calls counted")
+    pr.add_argument("chapters", nargs="*", help="chapter names (see: list); default every chapter")
     mp = sub.add_parser("map", help="the rattle map of a system file (TOML)",
                         description="The rattle map of a system file: regime, impacts, peak force and rattle "
                         "index on a grid of frequency and torque. Axes are 'lo:hi:n' (n values, ends included). "
@@ -369,6 +384,17 @@ def main(argv: list[str] | None = None) -> int:
         except BrokenPipeError:          # stdout closed by its reader (| head): stop quietly
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
             return 128 + signal.SIGPIPE
+    if args.cmd == "profile":
+        from .profile import profile
+
+        unknown = [n for n in args.chapters if n not in {c.name for c in REGISTRY}]
+        if unknown:
+            return _unknown(unknown[0])
+        table = profile(args.chapters or None,
+                        progress=lambda n: print(f"profiling {n} ...", file=sys.stderr, flush=True))
+        with _pd_options():
+            print(table.to_string(index=False, float_format=lambda v: f"{v:.1f}"))
+        return 0
     if args.cmd == "readme":
         from .report import readme_figure, write_readme_table
 
@@ -579,7 +605,11 @@ def _map(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     x = "speed_rpm" if args.speed_rpm else "omega_bar"
     try:
-        fig = plotting.rattle_map(res.frame, x=x, title=assembly.name)
+        at = res.settings.get("at")
+        order = res.settings.get("order")
+        if order is None:
+            order = min(next(ld for ld in assembly.loads if ld.at == at).orders, default=None)
+        fig = plotting.rattle_map(res.frame, x=x, title=assembly.name, load=at, order=order)
         fig.savefig(png, dpi=150)
     except OSError as exc:
         return _error(f"cannot write {png}: {exc.strerror or exc}")

@@ -190,3 +190,23 @@ def test_a_run_checks_values_against_the_study_before_any_notebook(capsys, monke
     assert cli.main(["run", "fig03", "-p", "half_width=-1"]) == 2
     assert "half_width must be > 0, got -1" in capsys.readouterr().err
     assert seen == [{"half_width": -1}]
+
+
+def test_the_profile_times_each_chapter_and_counts_its_solver_calls():
+    from driveline.profile import counting, profile
+
+    table = profile(["fig07"])
+    row = table[table["chapter"] == "fig07"].iloc[0]
+    assert row["seconds"] > 0 and row["hbm.sweep"] >= 3, table
+    assert table.iloc[-1]["chapter"] == "total" and table.iloc[-1]["hbm.sweep"] == row["hbm.sweep"]
+    # outermost calls only: a sweep's own solves are not counted again, and the patch is undone
+    import driveline as dl
+
+    original = dl.hbm.solve
+    with counting() as calls:
+        assert dl.hbm.solve is not original
+        dl.hbm.solve(dl.Driveline(dl.DrivelineParams.paper()), 1.0, 4)
+    assert calls == {"hbm.solve": 1}
+    assert dl.hbm.solve is original
+    with pytest.raises(ValueError, match="chapters must be chapter names"):
+        profile(["fig99"])

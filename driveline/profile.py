@@ -1,0 +1,126 @@
+"""Where the book's time goes: each chapter's study timed, with its solver calls counted.
+
+:func:`profile` computes the studies of the chapters asked for, one after the
+other in this process (no pool: ``$DRIVELINE_WORKERS`` is 1 for the run, so
+that every solver call is seen and the times add up), with a new, empty
+results cache shared by the run, as a build from clean shares it: a
+computation two chapters need (the procedure map, the exact branch) is paid
+by the first. Each call of a solver's entry point (:data:`ENTRY_POINTS`) is
+counted once, at the outermost level (a sweep's own solves are not counted
+again). ``python -m driveline profile [CHAPTER ...]`` prints the table.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import importlib
+import os
+import tempfile
+import time
+from collections import Counter
+from typing import Any, Callable, Iterator, Sequence
+
+import pandas as pd
+
+__all__ = ["ENTRY_POINTS", "counting", "profile"]
+
+#: the solver functions whose calls are counted, as ``module.function``
+ENTRY_POINTS: tuple[str, ...] = (
+    "hbm.solve", "hbm.sweep", "ns.steady_state", "ns.sweep", "ns.periodic_orbit",
+    "exact.steady_state", "exact.sweep", "exact.branch",
+)
+
+
+@contextlib.contextmanager
+def counting() -> Iterator[Counter]:
+    """Count the outermost calls of every :data:`ENTRY_POINTS` function while the block runs.
+
+    Yields
+    ------
+    collections.Counter
+        ``{"hbm.sweep": n, ...}``, filled as the block runs (in this process only).
+    """
+    calls: Counter = Counter()
+    depth = [0]
+    patched: list[tuple[Any, str, Callable]] = []
+
+    def wrap(name: str, fn: Callable) -> Callable:
+        @functools.wraps(fn)
+        def counted(*args: Any, **kwargs: Any) -> Any:
+            if depth[0] == 0:
+                calls[name] += 1
+            depth[0] += 1
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                depth[0] -= 1
+        return counted
+
+    try:
+        for entry in ENTRY_POINTS:
+            mod_name, fn_name = entry.split(".")
+            mod = importlib.import_module(f"driveline.{mod_name}")
+            fn = getattr(mod, fn_name)
+            patched.append((mod, fn_name, fn))
+            setattr(mod, fn_name, wrap(entry, fn))
+        yield calls
+    finally:
+        for mod, fn_name, fn in reversed(patched):
+            setattr(mod, fn_name, fn)
+
+
+def profile(chapters: Sequence[str] | None = None, progress: Callable[[str], None] | None = None
+            ) -> pd.DataFrame:
+    """Each chapter's study timed from an empty cache, with its solver calls (see the module docstring).
+
+    Parameters
+    ----------
+    chapters : sequence of str, optional
+        Chapter names (:data:`driveline.studies.REGISTRY`); default every chapter, in the book's order.
+    progress : callable, optional
+        Called with each chapter's name before its study runs.
+
+    Returns
+    -------
+    DataFrame
+        One row per chapter: ``chapter``, ``study``, ``seconds`` (wall time, this machine), and one
+        column per entry point called (the number of its outermost calls); a last row ``total``.
+
+    Raises
+    ------
+    ValueError
+        For a name that is not a chapter (the message lists them).
+    """
+    from .studies.registry import REGISTRY
+
+    known = {c.name: c for c in REGISTRY}
+    names = [c.name for c in REGISTRY] if chapters is None else list(chapters)
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise ValueError(f"chapters must be chapter names ({', '.join(known)}), got {bad}")
+    rows = []
+    saved = {k: os.environ.get(k) for k in ("DRIVELINE_WORKERS", "DRIVELINE_CACHE", "DRIVELINE_CACHE_DIR")}
+    with tempfile.TemporaryDirectory() as cache:
+        os.environ.update({"DRIVELINE_WORKERS": "1", "DRIVELINE_CACHE": "1", "DRIVELINE_CACHE_DIR": cache})
+        try:
+            for n in names:
+                c = known[n]
+                if progress is not None:
+                    progress(n)
+                with counting() as calls:
+                    t0 = time.perf_counter()
+                    c.study()
+                    seconds = time.perf_counter() - t0
+                rows.append({"chapter": n, "study": c.study.__name__, "seconds": seconds, **calls})
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+    df = pd.DataFrame(rows)
+    cols = [e for e in ENTRY_POINTS if e in df.columns]
+    df[cols] = df[cols].fillna(0).astype(int)
+    total = {"chapter": "total", "study": "", "seconds": df["seconds"].sum(), **{e: int(df[e].sum()) for e in cols}}
+    return pd.concat([df, pd.DataFrame([total])], ignore_index=True)[["chapter", "study", "seconds", *cols]]
