@@ -53,10 +53,13 @@ def _calls(c: Chapter, drawing: str, study: Study, folder: Path) -> list[tuple[s
     """(what, args, kwargs) of each call of ``drawing`` in the chapter's notebook."""
     if drawing == "maps.rattle_map":
         points = [(0.825, 251.53, "Fig. 9a, 10a"), (1.0, 251.53, "Fig. 9b, 10b")]
+        st = study.settings
         return [("paper_map", (study.frames["paper_map"],),
-                 {"points": points, "title": "the paper's driveline (Model III, NS)"}),
+                 {"points": points, "title": "the paper's driveline (Model III, NS)",
+                  "load": st.get("paper_map_load"), "order": st.get("paper_map_order")}),
                 ("second_map", (study.frames["second_map"],),
-                 {"x": "speed_rpm", "title": "two gear pairs: the idle pair (exact solver)"})]
+                 {"x": "speed_rpm", "title": "two gear pairs: the idle pair (exact solver)",
+                  "load": st.get("second_map_load"), "order": st.get("second_map_order")})]
     if drawing == "effect.exact_reference":
         f8 = _read(folder, "fig08_sweep.csv")
         ns_up = f8[f8["case"] == "NS up"].assign(case="NS, Model III (eps2 = 1e-5 mm)")

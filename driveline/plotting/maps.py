@@ -22,10 +22,14 @@ REGIME_COLORS = {"no-impact": "#dfe7ee", "single-sided": "#f4a259", "double-side
 
 @for_the_page
 def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
-               points: list[tuple[float, float, str]] | None = None, title: str = "") -> Figure:
+               points: list[tuple[float, float, str]] | None = None, title: str = "",
+               load: str | None = None, order: int | None = None) -> Figure:
     """A rattle map: the impact regime of every grid point (colours) and the rattle index (contours, W);
     one panel per value of the third axis when the map varies both the amplitude and the mean torque.
-    A point without a steady state (regime ``"failed"``) is drawn as a hatched cell.
+    A point without a steady state (regime ``"failed"``) is drawn as a hatched cell. The index's
+    contours are drawn inside the impact region only (where it varies; at the boundary of the region it
+    jumps from zero and every level would stack there). With ``x = "omega_bar"`` a second axis on top
+    gives the excitation frequency in Hz (from the table's ``frequency_Hz``).
 
     ``points``: (x, y, label) markers such as the paper's operating points.
 
@@ -41,6 +45,9 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
         (x, y, label) markers such as the paper's operating points.
     title : str, optional
         The title of each panel; default ``''``.
+    load, order : str and int, optional
+        The load whose order the amplitude axis is (a map's ``settings["at"]`` and
+        ``settings["order"]``), named on the axis.
 
     Returns
     -------
@@ -95,8 +102,8 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
             # each level its own line style, named in the legend (labels on the lines would collide where
             # the levels crowd together, on the regime boundaries)
             styles = [":", "--", "-"][-len(levels):] if len(levels) <= 3 else None
-            ax.contour(xs, ys, np.where(np.isfinite(RI), RI, 0.0), levels=levels, colors="k", linewidths=0.8,
-                       linestyles=styles)
+            inside = np.ma.masked_where(~(np.isfinite(RI) & (RI > 0)), RI)
+            ax.contour(xs, ys, inside, levels=levels, colors="k", linewidths=0.8, linestyles=styles)
             for v, ls in zip(levels, styles or ["-"] * len(levels)):
                 handles.setdefault(f"rattle index {v:g} W", Line2D([], [], color="k", lw=0.8, ls=ls))
         for k, (px, py, lab) in enumerate(points or []):
@@ -112,8 +119,17 @@ def rattle_map(frame: pd.DataFrame, x: str = "omega_bar", y: str | None = None,
         ax.set_xlabel({"omega_bar": r"$\bar\omega$", "speed_rpm": "engine speed [rpm]",
                        "frequency_Hz": "excitation frequency [Hz]"}.get(x, x))
         what, unit = y.split("_", 1)
-        ax.set_ylabel({"amplitude": "torque amplitude", "mean": "mean torque"}.get(what, what)
-                      + f" [{unit.replace('_', ' ')}]")
+        force = "force" if unit == "N" else "torque"
+        name = {"amplitude": f"{force} amplitude", "mean": f"mean {force}"}.get(what, what)
+        if what == "amplitude" and order is not None:
+            name = f"order {order} amplitude"
+        if load is not None:
+            name += f" of the load on {load}"
+        ax.set_ylabel(name + f" [{unit.replace('_', ' ')}]")
+        if x == "omega_bar" and "frequency_Hz" in d and (d["omega_bar"] > 0).all():
+            f_ref = float(np.median(d["frequency_Hz"] / d["omega_bar"]))
+            top = ax.secondary_xaxis("top", functions=(lambda w, f=f_ref: w * f, lambda h, f=f_ref: h / f))
+            top.set_xlabel("excitation frequency [Hz]", fontsize=9)
         ax.set_title(title + (f" ({other.split('_')[0]} {val:g})" if len(panels) > 1 else ""), fontsize=10)
         ax.grid(False)
     # beside the map, which fills its axes

@@ -24,7 +24,8 @@ from ..rattle import RATTLE_INDEX, rattle_map
 from ..systemfile import load_assembly
 from ._base import Study
 
-__all__ = ["rattle_maps", "PAPER_FILE", "SECOND_FILE", "OPERATING_POINTS"]
+__all__ = ["rattle_maps", "PAPER_FILE", "SECOND_FILE", "OPERATING_POINTS", "at_operating_points", "onset",
+           "second_driveline", "findings"]
 
 PAPER_FILE = DATA_DIR / "paper" / "driveline.toml"
 SECOND_FILE = DATA_DIR / "examples" / "two_gear_pairs.toml"
@@ -113,4 +114,128 @@ def rattle_maps(omega_bar: tuple[float, float, int] = (0.5, 1.5, 41),
                  claims_frame(rows), {"operating_points": [list(p) for p in OPERATING_POINTS],
                                       "rattle_index": RATTLE_INDEX, "paper_file": str(PAPER_FILE.relative_to(DATA_DIR.parent)),
                                       "second_file": str(SECOND_FILE.relative_to(DATA_DIR.parent)),
-                                      "second_name": second.name, "paper_name": paper.name})
+                                      "second_name": second.name, "paper_name": paper.name,
+                                      "paper_map_load": m1.settings["at"],
+                                      "paper_map_order": _order(paper, m1.settings),
+                                      "second_map_load": m2.settings["at"],
+                                      "second_map_order": _order(second, m2.settings)})
+
+
+def _order(assembly, settings: dict) -> int:
+    """The order a map's amplitude axis sets: the one asked for, else the lowest of its load's."""
+    if settings.get("order") is not None:
+        return int(settings["order"])
+    load = next(ld for ld in assembly.loads if ld.at == settings["at"])
+    return int(min(load.orders))
+
+
+def at_operating_points(study: Study) -> pd.DataFrame:
+    """The paper's map at its two operating points (Figs 9-12), as the chapter shows them.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`rattle_maps`' study (or one read back from its results).
+
+    Returns
+    -------
+    DataFrame
+        One row per operating point: ``omega_bar``, ``amplitude_N_m``, ``regime``,
+        ``impacts_per_period``, ``peak_force_N``, ``rattle_index_W``, ``max_impact_velocity_m_per_s``.
+    """
+    m = study.frames["paper_map"]
+    cols = ["omega_bar", "amplitude_N_m", "regime", "impacts_per_period", "peak_force_N", "rattle_index_W",
+            "max_impact_velocity_m_per_s"]
+    rows = [m[np.isclose(m["omega_bar"], w) & np.isclose(m["amplitude_N_m"], tp)] for w, tp, _ in OPERATING_POINTS]
+    return pd.concat(rows, ignore_index=True)[cols]
+
+
+def onset(study: Study) -> pd.DataFrame:
+    """Per torque amplitude of the paper's map: the points with impacts, the double-sided ones, and the
+    largest rattle index [W] and peak mesh force [N] over omega_bar.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`rattle_maps`' study.
+
+    Returns
+    -------
+    DataFrame
+        ``amplitude_N_m``, ``points_with_impacts``, ``double_sided``, ``largest_rattle_index_W``,
+        ``largest_peak_force_N``.
+    """
+    m = study.frames["paper_map"]
+    g = m.groupby("amplitude_N_m")
+    return pd.DataFrame({"points_with_impacts": g["impacts_per_period"].apply(lambda s: int((s > 0).sum())),
+                         "double_sided": g["regime"].apply(lambda s: int((s == "double-sided").sum())),
+                         "largest_rattle_index_W": g["rattle_index_W"].max(),
+                         "largest_peak_force_N": g["peak_force_N"].max()}).reset_index()
+
+
+def second_driveline() -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The book's own driveline (:data:`SECOND_FILE`): its nonlinear elements, and its natural
+    frequencies [Hz] with both meshes in contact and with both apart, with the engine speed [rpm] at
+    which the firing order meets each.
+
+    Returns
+    -------
+    elements, modes : DataFrame
+        ``nonlinear element``, ``law``; ``mode``, ``engaged_Hz``, ``engine_speed_engaged_rpm``,
+        ``gears_apart_Hz``, ``engine_speed_apart_rpm``.
+    """
+    second = load_assembly(SECOND_FILE)
+    system = second.build()
+    elements = pd.DataFrame({"nonlinear element": [e.name for e in system.elements],
+                             "law": [type(e.law).__name__ for e in system.elements]})
+    f_on, f_off = system.natural_frequencies(engaged=True), system.natural_frequencies(engaged=False)
+    per_rev = second.firing_per_rev
+    modes = pd.DataFrame({"mode": np.arange(1, len(f_on) + 1), "engaged_Hz": f_on,
+                          "engine_speed_engaged_rpm": 60 * f_on / per_rev, "gears_apart_Hz": f_off,
+                          "engine_speed_apart_rpm": 60 * f_off / per_rev})
+    return elements, modes
+
+
+def _span(values: pd.Series) -> str:
+    return f"{values.min():g} to {values.max():g}" if len(values) else "none"
+
+
+def findings(study: Study, modes: pd.DataFrame | None = None) -> str:
+    """The rattle chapter's findings as Markdown, every number formatted from the maps (and ``modes``).
+
+    Parameters
+    ----------
+    study : Study
+        :func:`rattle_maps`' study.
+    modes : DataFrame, optional
+        :func:`second_driveline`'s modes (default computed).
+
+    Returns
+    -------
+    str
+        Markdown bullet points.
+    """
+    m, m2 = study.frames["paper_map"], study.frames["second_map"]
+    tp = OPERATING_POINTS[0][1]
+    row = m[np.isclose(m["amplitude_N_m"], tp)]
+    dbl, imp = row[row["regime"] == "double-sided"], row[row["impacts_per_period"] > 0]
+    step = float(np.diff(np.unique(m["omega_bar"])).min())
+    lines = [f"- **The paper's driveline at its T_p1 = {tp:g} N m** is double-sided at omega_bar = "
+             f"{_span(dbl['omega_bar'])} and has impacts at {_span(imp['omega_bar'])} (grid step {step:g}; "
+             "the exact solution's bands are in the chapter on the exact reference)."]
+    if modes is None:
+        modes = second_driveline()[1]
+    top = m2[np.isclose(m2["amplitude_N_m"], m2["amplitude_N_m"].max())]
+    loud = top[top["impacts_per_period"] > 0]
+    if len(loud):
+        mid = 0.5 * (loud["speed_rpm"].min() + loud["speed_rpm"].max())
+        k = int(np.argmin(np.abs(modes["engine_speed_engaged_rpm"].to_numpy() - mid)))
+        r = modes.iloc[k]
+        lines.append(
+            f"- **The idle pair of the book's driveline** rattles, at the largest fluctuation of the map "
+            f"({top['amplitude_N_m'].iloc[0]:g} N m), at engine speeds {_span(loud['speed_rpm'])} rpm; the firing "
+            f"order meets mode {int(r['mode'])} of the engaged system ({r['engaged_Hz']:.1f} Hz) at "
+            f"{r['engine_speed_engaged_rpm']:.0f} rpm, the nearest mode to that band.")
+    else:
+        lines.append("- The idle pair of the book's driveline does not rattle anywhere on the map.")
+    return "\n".join(lines)
