@@ -83,7 +83,8 @@ import numpy as np
 from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft
 from .smoothing import BACKLASH_MODELS, ExactBacklash, ModelIII, OneSidedContact, SmoothingModel
 
-__all__ = ["SystemFileError", "SystemFileWarning", "load_assembly", "load_system", "MODELS"]
+__all__ = ["SystemFileError", "SystemFileWarning", "load_assembly", "load_system", "MODELS", "matrix_differences",
+           "stats_table", "EXAMPLE_MISTAKES", "try_mistakes"]
 
 #: the backlash models a file may name
 MODELS = BACKLASH_MODELS
@@ -482,3 +483,91 @@ def load_system(path: str | Path) -> AssembledSystem:
         The file's system, built (rigid-body modes removed).
     """
     return _built(load_assembly(path), str(path))
+
+
+def matrix_differences(system: Any, reference: Any) -> Any:
+    """The largest relative difference of M, C and K between two systems (the system file's check).
+
+    Parameters
+    ----------
+    system, reference : MechanicalSystem
+        Two systems with the same coordinates.
+
+    Returns
+    -------
+    DataFrame
+        ``matrix``, ``largest relative difference`` (max |A - B| / max |B|).
+    """
+    import pandas as pd
+
+    return pd.DataFrame([{"matrix": k, "largest relative difference":
+                          float(np.abs(getattr(system, k) - getattr(reference, k)).max()
+                                / np.abs(getattr(reference, k)).max())} for k in ("M", "C", "K")])
+
+
+def stats_table(solution: Any, system: Any) -> Any:
+    """A solution's statistics (``solution.stats()``) with the unit of each output of the system.
+
+    Parameters
+    ----------
+    solution : result of a solver
+        Any result with ``stats()``.
+    system : MechanicalSystem
+        Its system (for the outputs' units).
+
+    Returns
+    -------
+    DataFrame
+        ``quantity``, ``unit``, ``value`` (the regime, a word, left out).
+    """
+    import pandas as pd
+
+    units = {o.stem or o.name: o.unit for o in system.outputs}
+    st = {k: v for k, v in solution.stats().items() if k != "regime"}
+    return pd.DataFrame([{"quantity": k, "unit": units.get(k.rsplit("_", 1)[0], ""), "value": v}
+                         for k, v in st.items()])
+
+
+#: mistakes the system-file chapter makes in the paper's file: (what, text replaced, by, count)
+EXAMPLE_MISTAKES: tuple[tuple[str, str, str, int], ...] = (
+    ("backlash narrower than Model III's smoothing", "eps2_m = 1e-08", "eps2_m = 1e-05", -1),
+    ("a gear meshing with itself", 'gears = ["input", "unloaded"]', 'gears = ["input", "input"]', -1),
+    ("a shaft between a mass and an inertia", "inertia_kg_m2 = 0.138", "mass_kg = 0.138", 1),
+    ("a negative inertia", "inertia_kg_m2 = 0.0808", "inertia_kg_m2 = -0.0808", -1),
+    ("a misspelt key", "stiffness_N_per_m", "stifness_N_per_m", -1),
+)
+
+
+def try_mistakes(path: str | Path, mistakes: tuple[tuple[str, str, str, int], ...] = EXAMPLE_MISTAKES
+                 ) -> list[tuple[str, str]]:
+    """Load a system file with each mistake made in it (in a temporary copy): what the loader says.
+
+    Parameters
+    ----------
+    path : path
+        A system file.
+    mistakes : tuple of (what, old, new, count)
+        Each a text replacement (``str.replace(old, new, count)``).
+
+    Returns
+    -------
+    list of (str, str)
+        ``(what, message)``: the message of the :class:`SystemFileError` (the temporary folder left out
+        of it), or ``"accepted"``.
+    """
+    import tempfile
+
+    text = Path(path).read_text()
+    out = []
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / Path(path).name
+        for what, old, new, count in mistakes:
+            if old not in text:
+                raise ValueError(f"mistakes: {what!r} replaces {old!r}, which {path} does not contain")
+            f.write_text(text.replace(old, new, count))
+            try:
+                load_system(f)
+                out.append((what, "accepted"))
+            except SystemFileError as exc:
+                out.append((what, str(exc).replace(tmp + "/", "")))
+    return out

@@ -249,7 +249,6 @@ def test_every_page_in_a_real_browser(built, browser):
     assert (shots / "report.png").stat().st_size > 10_000
 
 
-@pytest.mark.xfail(strict=True, reason="the chapters are thinned in issue 22's notebook part")
 def test_no_chapter_code_line_scrolls_sideways(built, browser):
     """Every code line of every chapter fits its box (88 columns fit, book/_static/driveline.css)."""
     html = built / "out" / "_build" / "html"

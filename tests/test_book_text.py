@@ -79,7 +79,6 @@ def test_the_width_check_reports_each_offender(tmp_path):
     assert _wide_code_lines(tmp_path) == [f"wide.ipynb, cell 1, line 2: 89 characters: {'b' * 60}..."]
 
 
-@pytest.mark.xfail(strict=True, reason="the chapters are thinned in issue 22's notebook part")
 def test_no_chapter_code_line_is_wider_than_the_column():
     wide = _wide_code_lines()
     assert not wide, f"{len(wide)} code lines wider than {CODE_COLUMNS} characters:\n" + "\n".join(wide)

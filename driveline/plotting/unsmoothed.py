@@ -30,7 +30,7 @@ def hbm_without_smoothing(study: Study) -> Figure:
     """
     use_book_style()
     sw, acc, summ = study.frames["sweep"], study.frames["accuracy"], study.frames["summary"]
-    fig, axes = plt.subplots(2, 2, figsize=(10.5, 7.6))
+    fig, axes = plt.subplots(2, 2, figsize=(10.5, 8.6), layout="constrained")
     (a, b), (c, d) = axes
     ex = sw[sw["method"] == "exact"]
     a.plot(ex["omega_bar"], ex["force_max"], color="0.55", lw=4, alpha=0.7, label="exact branch")
@@ -46,7 +46,7 @@ def hbm_without_smoothing(study: Study) -> Figure:
     a.set_xlabel(r"$\bar\omega$")
     a.set_ylabel(r"peak mesh force $F_{gu,\max}$ [N]")
     a.set_title(f"(a) peaks; the largest N = {int(top['harmonics'].iloc[0])} at the grid is in (b)", fontsize=9)
-    a.legend(fontsize=7, loc="upper left")
+    _below(a)
     for col, key, lab in (("tab:red", "err_force_max", r"$F_{gu,\max}$"), ("tab:purple", "err_delta2_max",
                                                                           r"$\delta_{2,\max}$")):
         b.loglog(acc["harmonics"], acc[key], "o-", color=col, ms=4, label=lab)
@@ -56,7 +56,7 @@ def hbm_without_smoothing(study: Study) -> Figure:
     b.set_xlabel("number of harmonics N")
     b.set_ylabel("largest error over the grid [-]")
     b.set_title(f"(b) error of the peaks; beyond the contact mode N^{study.settings['rate']:.2f}", fontsize=9)
-    b.legend(fontsize=7, loc="lower left")
+    _below(b)
     un = summ[summ["model"] == "unsmoothed"]
     m3 = summ[summ["model"] == "Model III"]
     c.plot(un["harmonics"], un["folds"], "o-", color="tab:red", ms=4, label="analytical HBM, unsmoothed")
@@ -65,7 +65,7 @@ def hbm_without_smoothing(study: Study) -> Figure:
     c.set_xlabel("number of harmonics N")
     c.set_ylabel("folds over [0.5, 1.5]")
     c.set_title("(c) folds of the branch", fontsize=9)
-    c.legend(fontsize=7, loc="upper left")
+    _below(c)
     tm = study.frames.get("timing")
     if tm is not None and len(tm):
         for model, col, mk in (("unsmoothed", "tab:red", "o-"), ("Model III", "tab:blue", "s")):
@@ -75,15 +75,28 @@ def hbm_without_smoothing(study: Study) -> Figure:
         e = tm[tm["model"] == "exact"]
         if len(e):
             d.axhline(float(e["seconds"].iloc[0]), color="0.4", lw=2, alpha=0.6, label="exact branch")
-        d.legend(fontsize=7, loc="upper left")
+        _below(d)
     d.set_xlabel("number of harmonics N")
     d.set_ylabel("wall time of the sweep [s]")
     d.set_title("(d) cost (this build's machine)", fontsize=9)
-    for ax in (b, c, d):
-        ax.set_xticks(sorted(set(np.asarray(acc["harmonics"], dtype=int)) if ax is b else
-                             sorted(set(np.asarray(summ["harmonics"], dtype=int)))), minor=False)
-        if ax is b:
-            ax.set_xticklabels([str(int(v)) for v in sorted(set(np.asarray(acc["harmonics"], dtype=int)))],
-                               fontsize=7)
-    fig.tight_layout()
+    _n_ticks(b, acc["harmonics"])
+    for ax in (c, d):
+        _n_ticks(ax, summ["harmonics"])
     return fig
+
+
+def _n_ticks(ax, harmonics) -> None:
+    """Every N a tick; labelled the smallest, the largest and each doubling of the smallest between
+    (labels of every N would run together)."""
+    Ns = sorted(set(np.asarray(harmonics, dtype=int)))
+    labelled = [n for n in Ns if n in (Ns[0], Ns[-1]) or n / Ns[0] == 2 ** round(np.log2(n / Ns[0]))]
+    if len(labelled) > 2 and labelled[-1] / labelled[-2] < 1.5:
+        labelled.pop(-2)
+    ax.set_xticks(labelled, [str(n) for n in labelled], minor=False)
+    ax.set_xticks([n for n in Ns if n not in labelled], minor=True)
+    ax.xaxis.set_minor_formatter(plt.NullFormatter())
+
+
+def _below(ax) -> None:
+    """The panel's legend under its x label, where it covers no data."""
+    ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.16), ncol=2, frameon=False)

@@ -1,6 +1,22 @@
 """The paper's figures and tables as functions that return tables, one module per book part.
 
 =====================  ======================================================
+module                 chapters
+=====================  ======================================================
+``model``              the model and its readings; Fig. 2b
+``smoothing``          Figs 3-6: the smoothing functions
+``hbm_sweeps``         Figs 7 and 13: harmonic balance sweeps
+``hbm_vs_ns``          Figs 8-12 and the NS accuracy: HBM against NS
+``feasibility_study``  Tables 3 and 4, Fig. 14: when the HBM converges, under which procedure, and
+                       where Table 4's thresholds come from
+``mechanism``          why it fails: every stop of natural stepping put to separating tests, the
+                       stability changes classified, Hill against the monodromy
+``stops``              (no chapter of its own) the separating tests of a stop, used by the two above
+``cusps``              (no chapter of its own) the fold curves of Model III in eps2, for Table 4
+``effect``             beyond the paper: the backlash solved exactly, and what each smoothing costs
+``unsmoothed``         beyond the paper: harmonic balance without smoothing, against the exact branch
+``maps``               beyond the paper: rattle maps of the paper's driveline and of one from a file
+=====================  ======================================================
 
 Each study returns a :class:`~driveline.studies.Study`: named DataFrames (the numbers behind
 the figure), a "paper vs this book" claims table, and the settings it used.

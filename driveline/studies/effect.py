@@ -33,7 +33,7 @@ from ._base import Study, branch_gap, branch_values, crossings, impact_bands, pa
 from .unsmoothed import default_sweep
 
 __all__ = ["exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order", "display_table",
-           "findings", "machine_cost", "METHODS"]
+           "findings", "machine_cost", "METHODS", "band_table"]
 
 #: the frequencies of every comparison: the NS grid of the paper's Fig. 8
 GRID = np.round(np.linspace(0.5, 1.5, 101), 12)
@@ -506,3 +506,30 @@ def findings(study: Study) -> str:
         + f"{len(tight)} of {len(nsr)} smoothed settings are within twice the floor.",
     ]
     return "\n".join(lines)
+
+
+def band_table(study: Study, others: pd.DataFrame | None = None) -> pd.DataFrame:
+    """The impact and double-sided bands of the exact sweep up, and of every case of ``others``.
+
+    Parameters
+    ----------
+    study : Study
+        :func:`exact_reference`'s study.
+    others : DataFrame, optional
+        Sweep tables with a ``case`` column (e.g. the sweeps of Fig. 8), each case's bands added.
+
+    Returns
+    -------
+    DataFrame
+        ``sweep``, ``impact from``, ``impact to``, ``double-sided from``, ``double-sided to``
+        (omega_bar; NaN where the level is never crossed).
+    """
+    h = 0.5 * study.settings["b_m"]
+    sw = study.frames["sweep"]
+    bands = {"exact (up)": impact_bands(sw[sw["direction"] == "up"], h)}
+    if others is not None:
+        for case, g in others.groupby("case", sort=False):
+            bands[case] = impact_bands(g, h)
+    return pd.DataFrame([{"sweep": k, "impact from": v["impact"][0], "impact to": v["impact"][1],
+                          "double-sided from": v["double_sided"][0], "double-sided to": v["double_sided"][1]}
+                         for k, v in bands.items()])

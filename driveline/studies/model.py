@@ -11,7 +11,7 @@ from ..params import DrivelineParams
 from ..smoothing import ExactBacklash
 from ._base import Study, paper_params
 
-__all__ = ["model_summary", "fig02_mesh_force"]
+__all__ = ["model_summary", "fig02_mesh_force", "reduced_tables"]
 
 
 def model_summary(params: DrivelineParams | None = None) -> Study:
@@ -84,3 +84,27 @@ def fig02_mesh_force(params: DrivelineParams | None = None, num: int = 801) -> S
     F = p.k_g * ExactBacklash(b=p.b).delta(rho)
     return Study("fig02", {"force": pd.DataFrame({"rho_m": rho, "F_N": F})}, claims_frame([]),
                  {"b_m": p.b, "k_g_N_per_m": p.k_g})
+
+
+def reduced_tables(system: Driveline) -> list[tuple[pd.DataFrame, str]]:
+    """The reduced model's matrices and forces as captioned tables (the model chapter shows them).
+
+    Parameters
+    ----------
+    system : Driveline
+        The paper's driveline in relative coordinates.
+
+    Returns
+    -------
+    list of (DataFrame, str)
+        The mass matrix, the damping matrix and the generalised forces (mean and first harmonic's
+        modulus), each with its caption (units).
+    """
+    names = list(system.dof_names)
+    idx = pd.Index(names, name="reduced coordinate")
+    forces = pd.DataFrame({"mean": system.excitation.mean,
+                           "|first harmonic|": np.abs(system.excitation.harmonics[1])}, index=idx)
+    return [(pd.DataFrame(system.M, index=idx, columns=names), "reduced mass matrix [kg m², kg m, kg]"),
+            (pd.DataFrame(system.C, index=idx, columns=names),
+             "reduced damping matrix (SI: N m s/rad, N s/m and their products)"),
+            (forces, "reduced generalised forces [N m, N, N m]")]
