@@ -496,7 +496,8 @@ def matrix_differences(system: Any, reference: Any) -> Any:
     Returns
     -------
     DataFrame
-        ``matrix``, ``largest relative difference`` (max |A - B| / max |B|).
+        ``matrix``, ``largest relative difference`` (the largest difference of the two over the largest
+        entry of the reference).
     """
     import pandas as pd
 

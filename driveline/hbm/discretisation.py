@@ -22,7 +22,7 @@ differences inside the solver):
     for piecewise-linear laws (the exact backlash, a one-sided contact):
     every crossing of a breakpoint located in the period and the force's
     Fourier coefficients integrated in closed form over each interval
-    (:mod:`driveline._pwfourier`); no sampling, no smoothing parameter, and
+    (``driveline._pwfourier``); no sampling, no smoothing parameter, and
     grazing reported;
 ``"auto"`` (default)
     ``"exact"`` when every law of the system is piecewise linear, else
@@ -30,7 +30,7 @@ differences inside the solver):
 
 Both give the Jacobian block of an element from the cosine and sine sums of
 its stiffness along the period through one table
-(:func:`driveline._pwfourier.product_block`).
+(``driveline._pwfourier.product_block``).
 
 Newton works in scaled unknowns (each DOF divided by the system's
 ``x_scale``) with the residual divided by the norm of the forcing, so the
@@ -275,7 +275,7 @@ class HarmonicBalance:
         return out
 
     def _product_block(self, j: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``P diag(j) E`` (nc x nc): :func:`~driveline._pwfourier.product_block` of the 2(2N+1)
+        """``P diag(j) E`` (nc x nc): ``driveline._pwfourier.product_block`` of the 2(2N+1)
         DFT sums of the samples ``j`` (by one real FFT when n_time > 4N and the sizes are large,
         else by a product)."""
         if self.n_time > 4 * self.N and self.nc * self.n_time > self._FFT_TRANSFORM:
@@ -302,7 +302,7 @@ class HarmonicBalance:
         blocks : list of ndarray (2N+1, 2N+1), or None
             ``d forces[e] / d (coefficients of w_e)``.
         projections : list
-            The exact projections (:class:`~driveline._pwfourier.PiecewiseProjection`: crossings,
+            The exact projections (``driveline._pwfourier.PiecewiseProjection``: crossings,
             grazing) of each element, empty for the sampled AFT.
         """
         Zw = self._Del @ z.reshape(self.ndof, self.nc)

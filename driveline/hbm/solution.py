@@ -62,7 +62,7 @@ class HBMResult(response.PeriodicResult):
         stability was evaluated at this point.
     grazing : bool or None
         A contact of the solution is (nearly) tangential (the exact projection:
-        :meth:`HarmonicBalance.grazing`); None with the sampled AFT, which
+        :meth:`~driveline.hbm.discretisation.HarmonicBalance.grazing`); None with the sampled AFT, which
         cannot tell.
     multipliers : ndarray or None
         The Floquet multipliers ``exp(exponents * period)``.
@@ -321,7 +321,7 @@ def solve(
         ``nu``, ``n_time`` and ``aft``).
     aft : {"auto", "sampled", "exact"}
         How the nonlinear force reaches the frequency domain
-        (:class:`HarmonicBalance`): by default exactly for piecewise-linear
+        (:class:`~driveline.hbm.discretisation.HarmonicBalance`): by default exactly for piecewise-linear
         laws (no sampling), by the sampled AFT otherwise.
 
     Returns

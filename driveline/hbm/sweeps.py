@@ -277,7 +277,7 @@ def sweep(
         Called with the current omega_bar after every accepted point.
     aft : {"auto", "sampled", "exact"}
         How the nonlinear force reaches the frequency domain
-        (:class:`HarmonicBalance`): by default exactly for piecewise-linear
+        (:class:`~driveline.hbm.discretisation.HarmonicBalance`): by default exactly for piecewise-linear
         laws (no sampling: ``n_time`` then only sets the samples of the
         tables, and is not doubled), by the sampled AFT otherwise.
     guess : ndarray or HBMResult, optional

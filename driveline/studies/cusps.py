@@ -49,7 +49,7 @@ class ModelIIIFolds:
     mu = log10(eps2 [m]), for :func:`driveline.folds.fold_curve`.
 
     ``F`` and its derivatives in u and omega_bar are those of
-    :meth:`HarmonicBalance.scaled` (scaled unknowns and residual; neither
+    :meth:`~driveline.hbm.discretisation.HarmonicBalance.scaled` (scaled unknowns and residual; neither
     scale depends on eps2) at ``eps2 = 10**mu``. eps2 enters the residual
     only through the law's kernel, and the library has no derivative in it:
     ``dF/dmu`` is the central difference ``(F(mu + d) - F(mu - d)) / (2 d)``

@@ -3,7 +3,7 @@
 The evidence behind the chapter "Why harmonic balance fails":
 
 * **the stops of natural stepping**, each rerun and attributed by the tests
-  of :mod:`.stops` (:func:`~driveline.studies.stops.stop_mechanisms`): a
+  of :mod:`driveline.studies.stops` (:func:`~driveline.studies.stops.stop_mechanisms`): a
   fold in the failing step, or the remedy (a smaller step, more Newton
   iterations, more samples) that passes it; whether a grazing of the exact
   branch (or of the HBM branch's own contacts) lies inside the failing step,
@@ -61,7 +61,7 @@ FOLD_MATCH = 1e-4
 #: an orbit of the time integration within this relative distance of the HBM orbit is the same orbit
 SAME_ORBIT = 0.05
 
-#: a crossing multiplier within this distance of the unit circle (in |multiplier|) is resolved
+#: a crossing multiplier within this distance of the unit circle (in the multiplier's modulus) is resolved
 RESOLVED = 1e-2
 
 #: two orbits of the shooting within this relative distance of each other are one orbit
@@ -320,7 +320,7 @@ def hill_check(system: Any, sw: hbm.HBMSweep, grid: tuple[float, ...] = HILL_GRI
     """Hill's stability of every sheet of a branch set against the monodromy of the time integration.
 
     At each omega_bar of ``grid``, every solution of the branch there
-    (:meth:`~driveline.hbm.HBMSweep.at`) gets Hill's multipliers
+    (:meth:`~driveline.hbm.sweeps.HBMSweep.at`) gets Hill's multipliers
     (:func:`driveline.hbm.stability`), and :func:`driveline.ns.periodic_orbit`
     (shooting, stable or not) starts from its state at t = 0: the orbit it
     converges to carries the multipliers of its monodromy.
@@ -345,7 +345,7 @@ def hill_check(system: Any, sw: hbm.HBMSweep, grid: tuple[float, ...] = HILL_GRI
         One row per solution: ``omega_bar``, ``sheet`` (its order along the
         path), ``sheets`` (how many at that omega_bar), ``hbm_delta2_min_m``
         (NaN for a system without one), ``hill_unstable``,
-        ``hill_max_abs`` (the largest |multiplier|), ``ns_converged``,
+        ``hill_max_abs`` (the largest multiplier's modulus), ``ns_converged``,
         ``ns_unstable``, ``ns_max_abs``, ``orbit_distance_rel`` (the largest
         distance of the shooting's displacements from the HBM's over the
         period, relative to the HBM's largest peak-to-peak displacement),

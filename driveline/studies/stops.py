@@ -4,7 +4,7 @@ The map (:func:`~driveline.studies.feasibility_study.procedure_map`) says
 where each natural-stepping procedure stops; a stop beside a fold or a
 grazing event is a correlation, not a mechanism. Here each stop is rerun
 and, from its last converged point, put to tests whose outcomes differ
-between the candidate mechanisms (the why chapter, :mod:`.mechanism`, and
+between the candidate mechanisms (the why chapter, :mod:`driveline.studies.mechanism`, and
 the Table 4 study show them)
 (:func:`stop_tests`):
 

@@ -8,7 +8,7 @@ study for the paper's driveline with the unsmoothed backlash of Eq. (4):
   event-driven orbit continued by pseudo-arclength, every fold, change of
   stability and grazing located);
 * the analytical harmonic balance (the exact projection of the piecewise-
-  linear law, :mod:`driveline._pwfourier`; no samples, no smoothing) swept by
+  linear law, ``driveline._pwfourier``; no samples, no smoothing) swept by
   the library's default continuation at ``sweep_harmonics``, with its folds;
 * the same harmonic balance solved at ``grid`` frequencies for every N of
   ``harmonics`` from the truncated Fourier series of the exact orbit (the
