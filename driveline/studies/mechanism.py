@@ -40,17 +40,13 @@ from ..hbm import locate_folds
 from ..paper import Driveline
 from ..params import DrivelineParams
 from ._base import Study, crossings, paper_params
-from .feasibility_study import BASE, RANGE
+from .feasibility_study import RANGE
 from .stops import NATURAL, stop_mechanisms, summary
 from .unsmoothed import exact_branch
 
 __all__ = ["sheet_counts", "stability_changes", "grazing_events", "failure_diagnosis", "reversal",
            "crossing_kind", "classify_changes", "hill_check", "between_folds", "stops_table", "why_claims", "findings",
-           "why_hbm_fails", "STOP_PROCEDURES", "HILL_GRID", "FOLD_MATCH", "SAME_ORBIT", "DISTINCT_ORBIT", "MOST_BETWEEN", "RESOLVED"]
-
-#: the natural-stepping procedures whose stops the study tests by default: the base one and the one with
-#: 200 Newton iterations
-STOP_PROCEDURES: tuple[str, ...] = (BASE.label, "200 iterations")
+           "why_hbm_fails", "HILL_GRID", "FOLD_MATCH", "SAME_ORBIT", "DISTINCT_ORBIT", "MOST_BETWEEN", "RESOLVED"]
 
 #: the frequencies of the Hill-monodromy check
 HILL_GRID: tuple[float, ...] = tuple(float(w) for w in np.round(np.linspace(0.75, 1.2, 10), 6))
@@ -569,7 +565,7 @@ def why_claims(frames: dict[str, pd.DataFrame], harmonics: tuple[int, ...]) -> p
 @cached
 def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, ...] = (6, 8, 10, 12),
                   figure_harmonics: tuple[int, ...] = (8, 12), hill_harmonics: tuple[int, ...] = (8, 10, 12),
-                  stop_procedures: tuple[str, ...] | None = STOP_PROCEDURES, workers: int | None = None) -> Study:
+                  stop_procedures: tuple[str, ...] | None = None, workers: int | None = None) -> Study:
     """The evidence on why the sweeps fail (see the module docstring).
 
     Parameters
@@ -586,9 +582,9 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
         folds, :func:`between_folds`); default ``(8, 10, 12)``.
     stop_procedures : tuple[str, ...] or None, optional
         The labels of the natural-stepping procedures whose stops are tested;
-        default :data:`STOP_PROCEDURES` (the base procedure and 200 Newton
-        iterations: every one of :data:`~driveline.studies.stops.NATURAL`
-        costs about 100 s on two cores); None every one.
+        default None: every one of :data:`~driveline.studies.stops.NATURAL`
+        (the map's natural-stepping procedures; each adds some seconds on two
+        cores).
     workers : int or None, optional
         Processes for the independent sweeps; default ``$DRIVELINE_WORKERS``, else every core.
 
