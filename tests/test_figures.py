@@ -61,9 +61,10 @@ def _calls(c: Chapter, drawing: str, study: Study, folder: Path) -> list[tuple[s
                  {"x": "speed_rpm", "title": "two gear pairs: the idle pair (exact solver)",
                   "load": st.get("second_map_load"), "order": st.get("second_map_order")})]
     if drawing == "effect.exact_reference":
-        f8 = _read(folder, "fig08_sweep.csv")
-        ns_up = f8[f8["case"] == "NS up"].assign(case="NS, Model III (eps2 = 1e-5 mm)")
-        return [("with the NS beneath", (study,), {"smoothed": ns_up})]
+        from driveline.studies import Study, effect
+
+        f8 = Study("fig08", {"sweep": _read(folder, "fig08_sweep.csv")}, pd.DataFrame(), {})
+        return [("with the NS beneath", (study,), {"smoothed": effect.paper_ns_sweep(f8)})]
     return [("", (study,), {})]
 
 

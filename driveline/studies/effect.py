@@ -33,7 +33,7 @@ from ._base import Study, branch_gap, branch_values, crossings, impact_bands, pa
 from .unsmoothed import default_sweep
 
 __all__ = ["exact_reference", "smoothing_convergence", "smoothing_effect", "SETTINGS", "observed_order", "display_table",
-           "findings", "machine_cost", "METHODS", "band_table"]
+           "findings", "machine_cost", "METHODS", "band_table", "paper_ns_sweep"]
 
 #: the frequencies of every comparison: the NS grid of the paper's Fig. 8
 GRID = np.round(np.linspace(0.5, 1.5, 101), 12)
@@ -533,3 +533,20 @@ def band_table(study: Study, others: pd.DataFrame | None = None) -> pd.DataFrame
     return pd.DataFrame([{"sweep": k, "impact from": v["impact"][0], "impact to": v["impact"][1],
                           "double-sided from": v["double_sided"][0], "double-sided to": v["double_sided"][1]}
                          for k, v in bands.items()])
+
+
+def paper_ns_sweep(fig08: Study) -> pd.DataFrame:
+    """The NS of the paper's working model swept up, from Fig. 8's study, labelled for a figure's legend.
+
+    Parameters
+    ----------
+    fig08 : Study
+        :func:`~driveline.studies.fig08_hbm_vs_ns`'s study.
+
+    Returns
+    -------
+    DataFrame
+        Its ``NS up`` rows, ``case`` "NS, Model III (eps2 = 1e-5 mm)".
+    """
+    sw = fig08.frames["sweep"]
+    return sw[sw["case"] == "NS up"].assign(case="NS, Model III (eps2 = 1e-5 mm)")
