@@ -621,11 +621,19 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
         at_fold = at_fold[at_fold["harmonics"] == figure_harmonics[0]]
     hill = cat.get("hill_check", pd.DataFrame(columns=["omega_bar", "sheet", "sheets", "hill_unstable", "ns_unstable",
                                                       "agree", "same_orbit", "ns_converged", "harmonics"]))
-    frames = {"stops": stops, "stop_summary": summary(stops), "failures": failures,
-              "grazing": br.grazing, "exact_folds": br.folds,
+    # wall times depend on the machine and its load: a timing table of their own (never compared)
+    ids = [c for c in ("family", "procedure", "model", "harmonics") if c in stops]
+    timing = pd.concat([stops[ids + ["seconds"]].assign(what="the separating tests of a stop")
+                        if "seconds" in stops else pd.DataFrame(),
+                        hill[["harmonics", "omega_bar", "sheet", "ns_seconds"]].rename(
+                            columns={"ns_seconds": "seconds"}).assign(what="shooting of a Hill check")
+                        if "ns_seconds" in hill else pd.DataFrame()], ignore_index=True)
+    frames = {"stops": stops.drop(columns=["seconds"], errors="ignore"), "stop_summary": summary(stops),
+              "failures": failures, "grazing": br.grazing, "exact_folds": br.folds,
               "folds": cat["folds"], "bifurcations": cat["bifurcations"], "sheets": cat["sheets"],
-              "reversal": pd.DataFrame([d["reversal"] for d in parts]), "hill_check": hill,
-              "sweep": cat.get("sweep", pd.DataFrame()), "at_fold": at_fold}
+              "reversal": pd.DataFrame([d["reversal"] for d in parts]),
+              "hill_check": hill.drop(columns=["ns_seconds"], errors="ignore"),
+              "sweep": cat.get("sweep", pd.DataFrame()), "at_fold": at_fold, "timing": timing}
     m3 = Driveline(p).backlash
     return Study("why", frames, why_claims(frames, tuple(harmonics)),
                  {"harmonics": list(harmonics), "figure_harmonics": list(figure_harmonics),
