@@ -18,7 +18,6 @@ Run: .venv/bin/python benchmarks/bench_ns.py
 from __future__ import annotations
 
 import time
-from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -45,7 +44,8 @@ def main() -> None:
     t_up = run_sweep("up")
     t_down = run_sweep("down")
     t0 = time.perf_counter()
-    with ProcessPoolExecutor(2) as ex:
+    # the library's pool, as the studies use it (each worker's BLAS limited to its share of the cores)
+    with dl.parallel.local_executor(2) as ex:
         list(ex.map(run_sweep, ["up", "down"]))
     t_par = time.perf_counter() - t0
     print(f"NS sweep up, 101 points:             {t_up:7.2f} s")
