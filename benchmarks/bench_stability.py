@@ -13,7 +13,8 @@ Run: .venv/bin/python benchmarks/bench_stability.py [--repeat 3] [--harmonics 6]
 from __future__ import annotations
 
 import argparse
-import time
+
+from bench_hbm import best_of  # benchmarks/ is on the path of a script run from it
 
 import driveline as dl
 
@@ -27,15 +28,6 @@ def chain() -> dl.AssembledSystem:
         shafts=(dl.Shaft("s1", ("m1", None), 40.0, 0.4), dl.Shaft("s2", ("m1", "m2"), 40.0, 0.4)),
         contacts=(dl.Contact("stop", ("m2", None), 400.0, dl.OneSidedContact(0.3, 1)),),
         loads=(dl.Load("m1", 0.0, {1: 20.0}),)).build()
-
-
-def best_of(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t)
-    return min(times), out
 
 
 def main() -> None:

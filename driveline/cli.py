@@ -605,11 +605,11 @@ def _map(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     x = "speed_rpm" if args.speed_rpm else "omega_bar"
     try:
-        at = res.settings.get("at")
-        order = res.settings.get("order")
-        if order is None:
-            order = min(next(ld for ld in assembly.loads if ld.at == at).orders, default=None)
-        fig = plotting.rattle_map(res.frame, x=x, title=assembly.name, load=at, order=order)
+        from .rattle import amplitude_order
+
+        at = res.settings["at"]
+        fig = plotting.rattle_map(res.frame, x=x, title=assembly.name, load=at,
+                                  order=amplitude_order(assembly, at, res.settings["order"]))
         fig.savefig(png, dpi=150)
     except OSError as exc:
         return _error(f"cannot write {png}: {exc.strerror or exc}")

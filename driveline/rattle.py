@@ -66,7 +66,7 @@ from .response import classify_regime
 
 __all__ = ["METHODS", "RATTLE_INDEX", "RETRY", "FAILED", "impacts", "rattle_index", "point_row", "rattle_map",
            "MapResult", "MapPlan", "MapInterrupted", "Axis", "plan_map", "run_map", "time_sample", "journal_rows",
-           "grid_axis", "omega_bar_of_speed"]
+           "grid_axis", "omega_bar_of_speed", "amplitude_order"]
 
 #: the solvers a map may use ("auto": exact when every law is piecewise linear, else ns)
 METHODS = ("auto", "exact", "ns")
@@ -380,13 +380,37 @@ def _point(system: AssembledSystem, w: float, y0: np.ndarray | None, method: str
                        f"{first})"}, None
 
 
+def amplitude_order(assembly: Assembly, at: str | None = None, order: int | None = None) -> int:
+    """The engine order whose amplitude a map's amplitude axis sets: ``order`` when given, else the
+    lowest order of the load ``at`` (default the first load), 1 for a load without orders.
+
+    Parameters
+    ----------
+    assembly : Assembly
+        The system's assembly.
+    at : str, optional
+        The load, by the name of its inertia (a map's ``settings["at"]``).
+    order : int, optional
+        The order asked for (a map's ``settings["order"]``).
+
+    Returns
+    -------
+    int
+        The order.
+    """
+    if order is not None:
+        return int(order)
+    ld = assembly.loads[0] if at is None else next(x for x in assembly.loads if x.at == at)
+    return int(min(ld.orders, default=1))
+
+
 def _row_task(assembly: Assembly, mean: float | None, amplitude: float | None, order: int | None,
               at: str | None, omega_bars: np.ndarray, method: str, element: int) -> list[dict[str, Any]]:
     """One row of the map: a sweep up the frequencies at one torque, each point from the previous one."""
     a = assembly.with_load(mean=mean, amplitude=amplitude, order=order, at=at)
     system = a.build()
     ld = a.loads[0] if at is None else next(x for x in a.loads if x.at == at)
-    k = order if order is not None else min(ld.orders, default=1)
+    k = amplitude_order(a, at, order)
     amp = float(abs(ld.orders.get(k, 0.0)))
     rows, y0 = [], None
     for w in np.sort(np.asarray(omega_bars, dtype=float)):

@@ -7,6 +7,7 @@ multipliers), for grazing, and over the paper's driveline by the default sweep.
 
 import numpy as np
 import pytest
+from test_exact import Grazer  # the same one-DOF system with contacts past +-b/2
 
 import driveline as dl
 from driveline import exact, hbm
@@ -89,19 +90,6 @@ def test_the_clearance_oscillator_against_its_exact_orbit(w):
     assert st_h["x_max"] == pytest.approx(st_e["x_max"], rel=1e-5)
     assert st_h["x_min"] == pytest.approx(st_e["x_min"], rel=1e-5)
     assert r.stable == ex.stable
-
-
-class Grazer(dl.System):
-    """x'' + c x' + x + k delta(x) = F cos(w t): a linear spring always, a stiff contact past +-b/2."""
-
-    dof_names, dof_units = ("x",), ("m",)
-
-    def __init__(self, F):
-        self.M, self.C, self.K = np.eye(1), 0.1 * np.eye(1), np.eye(1)
-        self.excitation = dl.Excitation(mean=np.zeros(1), harmonics={1: np.array([F + 0j])})
-        self.omega_ref = 1.0
-        self.elements = (dl.NonlinearElement("contact", np.ones(1), 50.0, dl.ExactBacklash(b=0.2)),)
-        self._finish()
 
 
 def test_grazing_is_reported_not_averaged():

@@ -662,12 +662,12 @@ def threshold_mechanism(params: DrivelineParams, tab: pd.DataFrame
     Returns
     -------
     cusps, curves, stops_below : DataFrame
-        :func:`~driveline.studies.cusps.fold_cusps`,
-        :func:`~driveline.studies.cusps.fold_curves` and one row per N of the
+        :func:`~driveline.studies.cusps.cusp_table` of
+        :func:`~driveline.studies.cusps.fold_curves` (computed once), the curves, and one row per N of the
         stop below the threshold (:data:`STOP_BELOW_COLUMNS`; ``eps2_m`` the
         eps2 it was run at).
     """
-    from .cusps import fold_curves, fold_cusps
+    from .cusps import cusp_table, fold_curves
     from .stops import stop_tests
     from .unsmoothed import exact_branch
 
@@ -678,7 +678,8 @@ def threshold_mechanism(params: DrivelineParams, tab: pd.DataFrame
     if not thr:
         empty = pd.DataFrame()
         return empty, empty, pd.DataFrame(columns=STOP_BELOW_COLUMNS)
-    cusp_df, curves = fold_cusps(params, thr, below), fold_curves(params, thr)
+    curves = fold_curves(params, thr)
+    cusp_df = cusp_table(curves, below)
     br = exact_branch(params)
     stop_rows = []
     for N, e in below.items():

@@ -20,7 +20,7 @@ import pandas as pd
 from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
 from ..paths import DATA_DIR
-from ..rattle import RATTLE_INDEX, rattle_map
+from ..rattle import RATTLE_INDEX, amplitude_order, rattle_map
 from ..systemfile import load_assembly
 from ._base import Study
 
@@ -116,17 +116,11 @@ def rattle_maps(omega_bar: tuple[float, float, int] = (0.5, 1.5, 41),
                                       "second_file": str(SECOND_FILE.relative_to(DATA_DIR.parent)),
                                       "second_name": second.name, "paper_name": paper.name,
                                       "paper_map_load": m1.settings["at"],
-                                      "paper_map_order": _order(paper, m1.settings),
+                                      "paper_map_order": amplitude_order(paper, m1.settings["at"], m1.settings["order"]),
                                       "second_map_load": m2.settings["at"],
-                                      "second_map_order": _order(second, m2.settings)})
+                                      "second_map_order": amplitude_order(second, m2.settings["at"],
+                                                                          m2.settings["order"])})
 
-
-def _order(assembly, settings: dict) -> int:
-    """The order a map's amplitude axis sets: the one asked for, else the lowest of its load's."""
-    if settings.get("order") is not None:
-        return int(settings["order"])
-    load = next(ld for ld in assembly.loads if ld.at == settings["at"])
-    return int(min(load.orders))
 
 
 def at_operating_points(study: Study) -> pd.DataFrame:
