@@ -8,6 +8,15 @@ place (atomic on POSIX: an interrupted write leaves no half-written entry
 under the key), and stores a checksum of its payload: an entry that does not
 unpickle or whose checksum does not match is discarded and recomputed.
 
+**Computed once, by one process.** Processes that share the cache (the
+chapters computed in parallel before the book, two notebooks at once) take
+a lock per key (``<entry>.lock``, an advisory ``flock``) while they compute
+it: the second process to ask for a result being computed waits for the
+first and then reads its entry, instead of computing it again. The studies
+call one another only downwards (a chapter's study uses the procedure map,
+the exact branch; never the reverse), so no two processes wait on each
+other.
+
 The cache lives in ``.cache/studies/`` of the repository, or in
 ``$DRIVELINE_CACHE_DIR``. Set ``DRIVELINE_CACHE=0`` to bypass it. The test
 suite's book build and ``python -m driveline check`` point it to a new, empty
@@ -17,6 +26,7 @@ many chapters use it.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import hashlib
 import inspect
@@ -24,7 +34,7 @@ import os
 import pickle
 import tempfile
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 from .paths import DATA_DIR, REPO_ROOT
 
@@ -129,6 +139,24 @@ def _store(path: Path, key: str, value: Any) -> None:
             os.unlink(tmp)
 
 
+@contextlib.contextmanager
+def _locked(path: Path) -> Iterator[None]:
+    """Hold the lock of the entry ``path`` (``path`` + ``.lock``, an exclusive ``flock``) for the block;
+    without ``fcntl`` (not POSIX) the block runs unlocked."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_name(path.name + ".lock"), "a") as fh:
+        fcntl.flock(fh.fileno(), fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_UN)
+
+
 def cached(fn: Callable) -> Callable:
     """Decorator: serve ``fn(*args, **kwargs)`` from the cache when the key matches.
 
@@ -157,8 +185,12 @@ def cached(fn: Callable) -> Callable:
         ok, value = _load(path, key)
         if ok:
             return value
-        value = fn(*args, **kwargs)
-        _store(path, key, value)
+        with _locked(path):
+            ok, value = _load(path, key)   # computed by another process while this one waited
+            if ok:
+                return value
+            value = fn(*args, **kwargs)
+            _store(path, key, value)
         return value
 
     wrapper.uncached = fn  # type: ignore[attr-defined]
