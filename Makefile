@@ -1,5 +1,6 @@
 # The two commands of the README:
-#   make book   set up .venv and build the whole book (every notebook executed)
+#   make book   set up .venv, compute every chapter's study (several at once, into the results
+#               cache), then build the whole book (every notebook executed, its study read back)
 #   make test   set up .venv and Chromium, run every test (they execute every notebook too)
 # Also:
 #   make fast   the fast layer only (pytest -m "not book"), for the edit-test loop
@@ -24,6 +25,7 @@ $(STAMP): environment.txt pyproject.toml
 	touch $(STAMP)
 
 book: $(STAMP)
+	$(PY) -m driveline compute
 	$(VENV)/bin/jupyter-book build book --all --warningiserror --nitpick --keep-going
 	@echo "site written to book/_build/html/index.html"
 
@@ -34,11 +36,15 @@ chromium:
 	  apt-get update -q >/dev/null && \
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium chromium-driver >/dev/null; fi
 
+# the tests in two processes (pytest-xdist), a test file's tests in one of them: the book's build
+# (tests/test_book.py) runs beside the other files instead of after them
+XDIST := -n 2 --dist loadfile
+
 test: $(STAMP) chromium
-	$(PY) -m pytest
+	$(PY) -m pytest $(XDIST)
 
 fast: $(STAMP)
-	$(PY) -m pytest -m "not book"
+	$(PY) -m pytest -m "not book" $(XDIST)
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

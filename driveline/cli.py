@@ -1,4 +1,4 @@
-"""``python -m driveline``: list, run, book, check, readme, map, profile.
+"""``python -m driveline``: list, run, compute, book, check, readme, map, profile.
 
 The commands::
 
@@ -10,9 +10,14 @@ The commands::
                notebook runs); the results and the executed notebook go to
                data/runs/<chapter>_<NAME>=<VALUE>/ (the value's every character kept, %-escaped),
                never over the committed reference
-  book         regenerate everything and build the site (book/_build/html)
-  check        regenerate every result into a temporary folder (a new, empty cache) and compare
-               with data/results/; exit 1 with a readable diff on a regression
+  compute [CHAPTER ...]
+               compute the chapters' studies into the results cache, several at once (--workers N
+               processes, default every core), so that the notebooks only draw; one line per
+               study with its time; default every chapter
+  book         compute every study (as compute does), then build the site (book/_build/html)
+  check        compute every study into a new, empty cache (as compute does), execute every
+               chapter into a temporary folder and compare with data/results/; exit 1 with a
+               readable diff on a regression
   readme       redraw the README's picture (docs/fig08.png, from data/results/) and its table
   profile [CHAPTER ...]
                each chapter's study timed in this process from an empty cache, with its solver
@@ -45,6 +50,7 @@ import signal
 import subprocess
 import sys
 import tempfile
+import time
 import types
 import typing
 import warnings
@@ -247,16 +253,50 @@ def _execute(name: str, env: dict[str, str], values: dict[str, object] | None = 
                                          + "\n".join(f"{k} = {v!r}" for k, v in values.items()))
         cell.metadata["tags"] = ["injected-parameters"]
         nb.cells.insert(i + 1, cell)
+    try:
+        with _environment(env):
+            NotebookClient(nb, timeout=1800, kernel_name="python3",
+                           resources={"metadata": {"path": str(BOOK)}}).execute()
+    finally:
+        if save is not None:
+            nbformat.write(nb, save)
+
+
+@contextlib.contextmanager
+def _environment(env: dict[str, str]):
+    """The block run with ``env`` added to the environment (restored after)."""
     old = dict(os.environ)
     os.environ.update(env)
     try:
-        NotebookClient(nb, timeout=1800, kernel_name="python3",
-                       resources={"metadata": {"path": str(BOOK)}}).execute()
+        yield
     finally:
         os.environ.clear()
         os.environ.update(old)
-        if save is not None:
-            nbformat.write(nb, save)
+
+
+def _compute(chapters: list[str] | None, workers: int | None) -> None:
+    """:func:`driveline.prefetch.compute`, a line on standard error per study finished."""
+    import pandas as pd
+
+    from .prefetch import compute
+
+    t0 = time.perf_counter()
+    names = chapters or [c.name for c in REGISTRY]
+    print(f"computing the studies of {len(names)} chapters, several at once ...", file=sys.stderr, flush=True)
+    table = compute(chapters, workers,
+                    progress=lambda done, total: print(f"  {done}/{total} studies", file=sys.stderr, flush=True))
+    wall = time.perf_counter() - t0
+    from .paths import results_dir
+
+    folder = results_dir()
+    folder.mkdir(parents=True, exist_ok=True)
+    # a timing: the design page shows it, the regeneration check never compares it
+    pd.concat([table[["chapter", "seconds"]], pd.DataFrame([{"chapter": "all studies (wall)", "seconds": wall}])]
+              ).to_csv(folder / "book_timing.csv", index=False)
+    slow = table.sort_values("seconds", ascending=False).head(5)
+    print(f"studies computed in {wall:.0f} s (longest: "
+          + ", ".join(f"{r.chapter} {r.seconds:.0f} s" for r in slow.itertuples()) + ")",
+          file=sys.stderr, flush=True)
 
 
 @contextlib.contextmanager
@@ -321,6 +361,9 @@ def main(argv: list[str] | None = None) -> int:
     run.add_argument("-p", "--parameter", action="append", default=[], metavar="NAME=VALUE",
                      help="a value of the chapter's parameters cell, e.g. harmonics=8 (repeatable); the "
                      "results go to data/runs/, never over data/results/")
+    cp = sub.add_parser("compute", help="compute the chapters' studies into the results cache, several at once")
+    cp.add_argument("chapters", nargs="*", help="chapter names (see: list); default every chapter")
+    cp.add_argument("--workers", help="studies computed at once (default $DRIVELINE_WORKERS or every core)")
     sub.add_parser("book", help="regenerate everything and build the site")
     sub.add_parser("check", help="regenerate and compare with data/results/")
     sub.add_parser("readme", help="redraw the README's picture and table from data/results/ and the registry")
@@ -400,7 +443,23 @@ def main(argv: list[str] | None = None) -> int:
 
         print(f"picture: {readme_figure()}; table {'updated' if write_readme_table() else 'unchanged'}")
         return 0
+    if args.cmd == "compute":
+        unknown = [n for n in args.chapters if n not in {c.name for c in REGISTRY}]
+        if unknown:
+            return _unknown(unknown[0])
+        try:
+            n = None if args.workers is None else int(args.workers)
+        except ValueError:
+            print(f"error: --workers must be a positive integer, got {args.workers!r}", file=sys.stderr)
+            return 2
+        try:
+            _compute(args.chapters or None, n)
+        except ValueError as exc:
+            print(f"error: {_flagged(str(exc))}", file=sys.stderr)
+            return 2
+        return 0
     if args.cmd == "book":
+        _compute(None, None)
         jb = Path(sys.executable).with_name("jupyter-book")
         return subprocess.call([str(jb), "build", str(BOOK), "--all", "--warningiserror", "--nitpick",
                                 "--keep-going"])
@@ -410,6 +469,8 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp, tempfile.TemporaryDirectory() as cache:
         # a new, empty cache: every result is computed from scratch, once
         env = {"DRIVELINE_RESULTS_DIR": tmp, "DRIVELINE_CACHE": "1", "DRIVELINE_CACHE_DIR": cache}
+        with _environment(env):
+            _compute(None, None)
         for name in _progress([c.name for c in REGISTRY], "regenerating"):
             _execute(name, env)
         diffs = compare_dirs(tmp, DATA_DIR / "results")

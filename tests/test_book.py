@@ -33,16 +33,29 @@ def _toc_files() -> list[str]:
     return files
 
 
-def _build(src: Path, out: Path, results: Path) -> subprocess.CompletedProcess:
+def _build(src: Path, out: Path, results: Path, compute: bool = True) -> subprocess.CompletedProcess:
     # results to a folder of their own; the studies' cache in a new, empty folder, so that
-    # every result is computed from scratch once and shared by the chapters that use it
+    # every result is computed from scratch once and shared by the chapters that use it. As
+    # `make book` does, the studies are computed first, several at once (python -m driveline
+    # compute), then the book is built and its notebooks read them back
+    cache = results.parent / "cache"
     env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results), DRIVELINE_CACHE="1",
-               DRIVELINE_CACHE_DIR=str(results.parent / "cache"))
+               DRIVELINE_CACHE_DIR=str(cache))
+    if compute:
+        pre = subprocess.run([sys.executable, "-m", "driveline", "compute"], capture_output=True, text=True,
+                             env=env, timeout=1800)
+        if pre.returncode != 0:
+            return pre
+    (results.parent / "computed.txt").write_text("\n".join(sorted(_entries(cache))))
     return subprocess.run(
         [*JB, "build", str(src), "--all", "--path-output", str(out), "--warningiserror", "--nitpick",
          "--keep-going"],
         capture_output=True, text=True, env=env, timeout=1800,
     )
+
+
+def _entries(cache: Path) -> set[str]:
+    return {p.name for p in cache.glob("*.pkl")} if cache.is_dir() else set()
 
 
 @pytest.fixture(scope="module")
@@ -51,6 +64,15 @@ def built(tmp_path_factory):
     res = _build(BOOK, tmp / "out", tmp / "results")
     assert res.returncode == 0, f"book build failed:\n{res.stdout[-5000:]}\n{res.stderr[-5000:]}"
     return tmp
+
+
+def test_the_notebooks_find_every_study_computed_before_them(built):
+    # python -m driveline compute left nothing for the notebooks to compute: the build added no
+    # entry to the results cache (each would be a computation done in a notebook, serially)
+    before = set((built / "computed.txt").read_text().split())
+    after = _entries(built / "cache")
+    assert before, "compute stored nothing"
+    assert after == before, f"the notebooks computed {sorted(after - before)} themselves"
 
 
 def test_every_notebook_is_in_the_toc_and_stored_without_outputs():
@@ -87,6 +109,22 @@ def test_figure_chapters_show_a_figure_and_a_claims_table(built):
             assert "reproduced" in text or "differs" in text, f"{name}: no claims table"
 
 
+def test_the_design_page_shows_this_builds_times(built):
+    # one row per chapter, with its study's time from the compute step and its notebook's from the build
+    from bs4 import BeautifulSoup
+
+    page = BeautifulSoup((built / "out" / "_build" / "html" / "design.html").read_text(), "html.parser")
+    table = page.find("table", class_="driveline-build-times")
+    assert table is not None, "the design page has no table of the build's times"
+    rows = [[td.get_text(strip=True) for td in tr.find_all(["td", "th"])] for tr in table.find_all("tr")]
+    body = {r[0]: r for r in rows[1:]}
+    assert set(body) == {c.name for c in REGISTRY} | {"all"}, sorted(body)
+    for c in REGISTRY:
+        _, notebook, study, run = body[c.name]
+        assert notebook == c.notebook and study.isdigit() and run.isdigit(), body[c.name]
+    assert body["all"][2].endswith("(wall)") and body["all"][3].endswith("(sum)")
+
+
 def test_every_drawing_passes_the_figure_check_on_the_build(built):
     """The figure check (tests/test_figures.py) on this build's results, its own timings included."""
     from test_figures import CASES, check_chapter
@@ -121,7 +159,7 @@ def test_a_failing_cell_fails_the_build(tmp_path):
     nb.cells = [nbformat.v4.new_markdown_cell("# Broken"), nbformat.v4.new_code_cell("1 / 0")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(nb, src / "broken.ipynb")
-    res = _build(src, tmp_path / "out", tmp_path / "results")
+    res = _build(src, tmp_path / "out", tmp_path / "results", compute=False)
     assert res.returncode != 0
     assert "ZeroDivisionError" in res.stdout + res.stderr
 

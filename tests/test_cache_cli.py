@@ -1,5 +1,6 @@
 """The results cache (never stale, survives interrupted writes) and the command line."""
 
+import os
 import pickle
 import subprocess
 import sys
@@ -75,6 +76,39 @@ def test_corrupt_or_interrupted_entries_are_recomputed(counted):
     # a leftover temporary file from a crash is never read as an entry
     (folder / (entry.name + "crash.tmp")).write_bytes(b"garbage")
     assert study(5) == {"x": 5.0} and calls == [5, 5, 5]
+
+
+_SLOW_STUDY = """
+import os, sys, time
+from driveline.cache import cached
+
+@cached
+def slow(x):
+    with open(os.environ["COUNT_FILE"], "a") as fh:
+        fh.write("computed\\n")
+    time.sleep(1.5)
+    return x * 2
+
+print(slow(int(sys.argv[1])))
+"""
+
+
+@pytest.mark.processes
+def test_two_processes_asking_for_one_result_compute_it_once(tmp_path):
+    # the second waits on the entry's lock, then reads what the first stored
+    (tmp_path / "slowstudy.py").write_text(_SLOW_STUDY)
+    count = tmp_path / "count.txt"
+    path = os.pathsep.join(filter(None, [str(tmp_path), os.environ.get("PYTHONPATH")]))
+    env = {**os.environ, "DRIVELINE_CACHE": "1", "DRIVELINE_CACHE_DIR": str(tmp_path / "cache"),
+           "COUNT_FILE": str(count), "PYTHONPATH": path}
+    procs = [subprocess.Popen([sys.executable, str(tmp_path / "slowstudy.py"), "21"], env=env,
+                              stdout=subprocess.PIPE, text=True) for _ in range(2)]
+    outs = [p.communicate(timeout=120)[0].strip() for p in procs]
+    assert outs == ["42", "42"]
+    assert count.read_text().splitlines() == ["computed"]
+    # another argument is another key and another lock: computed again
+    subprocess.run([sys.executable, str(tmp_path / "slowstudy.py"), "1"], env=env, check=True, timeout=120)
+    assert count.read_text().splitlines() == ["computed", "computed"]
 
 
 def test_cache_can_be_switched_off(counted, monkeypatch):
@@ -210,3 +244,55 @@ def test_the_profile_times_each_chapter_and_counts_its_solver_calls():
     assert dl.hbm.solve is original
     with pytest.raises(ValueError, match="chapters must be chapter names"):
         profile(["fig99"])
+
+
+def test_compute_stores_the_studies_the_notebooks_then_read(tmp_path, monkeypatch, capsys):
+    from driveline import prefetch
+    from driveline.studies.registry import chapter
+
+    monkeypatch.setenv("DRIVELINE_CACHE", "1")
+    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("DRIVELINE_RESULTS_DIR", str(tmp_path / "results"))
+    table = prefetch.compute(["fig03", "fig02"], workers=1)
+    assert list(table["chapter"]) == ["fig03", "fig02"] and (table["seconds"] > 0).all()
+    stored = sorted(p.name for p in (tmp_path / "cache").glob("*.pkl"))
+    assert len(stored) == 2, stored
+    # what a notebook calls next is read back, not computed (a computed result would be stored)
+    def no_store(*a):
+        raise AssertionError("computed again")
+
+    monkeypatch.setattr(cache, "_store", no_store)
+    assert chapter("fig03").study().name == "fig03" and chapter("fig02").study().name == "fig02"
+    monkeypatch.undo()
+    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.setenv("DRIVELINE_RESULTS_DIR", str(tmp_path / "results"))
+    # the command line writes the timing table the design page shows
+    assert cli.main(["compute", "fig03", "--workers", "1"]) == 0
+    timing = (tmp_path / "results" / "book_timing.csv").read_text().splitlines()
+    assert timing[0] == "chapter,seconds" and timing[1].startswith("fig03,") and "all studies (wall)" in timing[2]
+    assert "studies computed in" in capsys.readouterr().err
+
+
+def test_every_chapter_study_is_cached_so_compute_leaves_the_notebooks_nothing():
+    from driveline.studies.registry import REGISTRY
+
+    assert [c.name for c in REGISTRY if not hasattr(c.study, "uncached")] == []
+
+
+def test_compute_refuses_what_it_cannot_do(monkeypatch, capsys):
+    from driveline import prefetch
+
+    with pytest.raises(ValueError, match=r"chapters must be chapter names \(model, fig02.*got \['fig99'\]"):
+        prefetch.compute(["fig99"])
+    monkeypatch.setenv("DRIVELINE_CACHE", "0")
+    with pytest.raises(ValueError, match="DRIVELINE_CACHE must be on for compute"):
+        prefetch.compute(["fig03"])
+    assert cli.main(["compute", "fig03"]) == 2
+    assert "DRIVELINE_CACHE must be on" in capsys.readouterr().err
+    monkeypatch.setenv("DRIVELINE_CACHE", "1")
+    assert cli.main(["compute", "fig99"]) == 2
+    assert "unknown name 'fig99'" in capsys.readouterr().err
+    assert cli.main(["compute", "fig03", "--workers", "two"]) == 2
+    assert "--workers must be a positive integer, got 'two'" in capsys.readouterr().err
+    assert cli.main(["compute", "fig03", "--workers", "0"]) == 2
+    assert "--workers must be" in capsys.readouterr().err

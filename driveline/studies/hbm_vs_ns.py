@@ -19,6 +19,7 @@ __all__ = ["fig08_hbm_vs_ns", "operating_points", "fig09_time_histories", "fig10
            "fig11_spectra_delta2", "fig12_spectra_force", "ns_accuracy"]
 
 
+@cached
 def fig08_hbm_vs_ns(
     params: DrivelineParams | None = None,
     harmonics: int = 6,
@@ -174,6 +175,7 @@ def _spectra(p, omega_bars, harmonics, column, unit) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+@cached
 def fig09_time_histories(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
     """delta1(t) and delta2(t), HBM against NS, at single- and double-sided impacts (Fig. 9).
 
@@ -220,6 +222,7 @@ def fig09_time_histories(params=None, omega_bars=(0.825, 1.0), harmonics: int = 
                  {"omega_bars": list(omega_bars), "harmonics": harmonics, "b_m": p.b})
 
 
+@cached
 def fig10_mesh_force(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
     """F_gu(t), HBM against NS (Fig. 10), with the peaks the paper quotes (refined between samples).
 
@@ -292,6 +295,7 @@ def _phase_verdicts(spec: pd.DataFrame, w_single: float, w_double: float, ids: t
     ]
 
 
+@cached
 def fig11_spectra_delta2(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
     """Harmonic amplitudes and phases of delta2, HBM against NS (Fig. 11).
 
@@ -318,6 +322,7 @@ def fig11_spectra_delta2(params=None, omega_bars=(0.825, 1.0), harmonics: int = 
                  {"omega_bars": list(omega_bars), "harmonics": harmonics, "unit": "m"})
 
 
+@cached
 def fig12_spectra_force(params=None, omega_bars=(0.825, 1.0), harmonics: int = 6) -> Study:
     """Harmonic amplitudes and phases of F_gu, HBM against NS (Fig. 12).
 

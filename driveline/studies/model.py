@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
+from ..cache import cached
 from ..claims import claims_frame, verdict
 from ..paper import Driveline
 from ..params import DrivelineParams
@@ -14,6 +15,7 @@ from ._base import Study, paper_params
 __all__ = ["model_summary", "fig02_mesh_force", "reduced_tables"]
 
 
+@cached
 def model_summary(params: DrivelineParams | None = None) -> Study:
     """Natural frequencies, modal damping, the Eq. (3) residual, and the damping readings.
 
@@ -62,6 +64,7 @@ def model_summary(params: DrivelineParams | None = None) -> Study:
                  {"params": p})
 
 
+@cached
 def fig02_mesh_force(params: DrivelineParams | None = None, num: int = 801) -> Study:
     """The exact backlash force k_g delta(rho) of Eq. (4) over rho in [-2b, 2b].
 

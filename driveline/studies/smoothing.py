@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 from scipy.optimize import minimize_scalar
 
+from ..cache import cached
 from ..claims import claims_frame, load_claims, verdict
 from ..params import DrivelineParams, load_paper_table
 from ..smoothing import (
@@ -32,6 +33,7 @@ def _width_10_90(step: Callable[[np.ndarray, float], np.ndarray], sigma: float) 
     return float(np.interp(0.9, u, x) - np.interp(0.1, u, x))
 
 
+@cached
 def fig03_unit_steps(
     sigma: float | None = None, half_width: float = 5e-3, num: int = 1001
 ) -> Study:
@@ -98,6 +100,7 @@ def _onset_distance(m: ModelIII) -> float:
     return 0.5 * m.b - m.B1
 
 
+@cached
 def fig04_model3_order(
     params: DrivelineParams | None = None,
     n_values: tuple[int, ...] = (2, 4, 6),
@@ -163,6 +166,7 @@ def fig04_model3_order(
                  {"eps2_m": eps2, "n_values": list(n_values)})
 
 
+@cached
 def fig05_model3_eps2(
     params: DrivelineParams | None = None,
     eps2_values: tuple[float, ...] = (5e-7, 8e-7, 1e-6),
@@ -245,6 +249,7 @@ def _extreme_in_gap(model, p: DrivelineParams, side: int) -> float:
     return side * min(best, float(coarse.min()))
 
 
+@cached
 def fig06_model_comparison(
     params: DrivelineParams | None = None,
     sigmas: tuple[float, ...] | None = None,

@@ -1,0 +1,105 @@
+"""The book's studies computed before its notebooks, in parallel, into the results cache.
+
+A build executes the chapter notebooks one after the other; each computes its
+study, and a study that is serial in parts (a bisection's last steps, the exact
+branch's continuation, a chapter's own sweeps) leaves the other cores idle.
+:func:`compute` runs the chapters' studies first, several at once (a process
+pool of :func:`~driveline.parallel.workers` processes, or any executor: a Dask
+cluster's), each storing its result in the results cache
+(:mod:`driveline.cache`); the notebooks then find their studies there and only
+draw and print. The results are the ones the notebooks would compute (the same
+functions, the same arguments, the same cache key), so a build is unchanged by
+it, number for number; the regeneration check of the test suite proves it.
+
+A computation that several chapters share (the procedure map behind Table 3,
+Table 4 and Fig. 14; the exact branch; the unsmoothed harmonic balance's
+sweeps) is computed once: the first study to need it computes it, holding the
+cache entry's lock, and the others wait for it and read it.
+
+``python -m driveline compute [CHAPTER ...]`` runs it (``make book`` does,
+before the build).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import Executor
+from typing import Any, Callable, Sequence
+
+import pandas as pd
+
+from . import cache, parallel
+
+__all__ = ["COST", "compute"]
+
+#: each chapter's study from clean [s] in a build on the 2-core machine (``python -m driveline profile``
+#: and the build's own times): the order the studies start in, dearest first (a chapter not listed
+#: counts 1 s). Table 4 carries the cost of its bisection, cusps and exact branch, which Fig. 14 reuses.
+COST: dict[str, float] = {
+    "table4": 140.0, "effect": 128.0, "unsmoothed": 122.0, "why": 94.0, "table3": 59.0, "rattle": 27.0,
+    "exact": 20.0, "fig14": 15.0, "fig08": 13.0, "convergence": 8.0, "ns_accuracy": 6.0, "fig13": 5.0,
+    "fig07": 5.0,
+}
+
+
+def _study_task(name: str) -> dict[str, Any]:
+    """Compute one chapter's study into the cache (the result stays there: only its time comes back)."""
+    from .studies.registry import chapter
+
+    t0 = time.perf_counter()
+    chapter(name).study()
+    return {"chapter": name, "seconds": time.perf_counter() - t0, "pid": os.getpid()}
+
+
+def compute(chapters: Sequence[str] | None = None, workers: int | None = None,
+            executor: Executor | None = None, progress: Callable[[int, int], None] | None = None
+            ) -> pd.DataFrame:
+    """Compute the chapters' studies into the results cache, several at once.
+
+    Parameters
+    ----------
+    chapters : sequence of str, optional
+        Chapter names (:data:`driveline.studies.REGISTRY`); default every chapter.
+    workers : int, optional
+        Local processes computing studies at once (default :func:`~driveline.parallel.workers`);
+        each study keeps its own pool for its independent sweeps. Ignored with ``executor``.
+    executor : concurrent.futures.Executor, optional
+        Where to run the studies instead (a Dask cluster's executor,
+        :func:`~driveline.parallel.dask_executor`); its workers must share this
+        machine's cache folder.
+    progress : callable, optional
+        Called with (done, total) after each study.
+
+    Returns
+    -------
+    DataFrame
+        One row per chapter, in the book's order: ``chapter``, ``seconds`` (its study's wall time
+        in its process, waits for a shared computation included), ``pid`` (the process that ran
+        it).
+
+    Raises
+    ------
+    ValueError
+        For a name that is not a chapter (the message lists them), or when the
+        results cache is switched off (``DRIVELINE_CACHE=0``: the notebooks
+        would recompute everything).
+    """
+    from .studies.registry import REGISTRY
+
+    known = [c.name for c in REGISTRY]
+    names = known if chapters is None else list(chapters)
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise ValueError(f"chapters must be chapter names ({', '.join(known)}), got {bad}")
+    if not cache.enabled():
+        raise ValueError(f"DRIVELINE_CACHE must be on for compute (the notebooks read the studies from "
+                         f"the cache), got DRIVELINE_CACHE={os.environ.get('DRIVELINE_CACHE')!r}")
+    tasks = [(n,) for n in names]
+    cost = [COST.get(n, 1.0) for n in names]
+    if executor is not None:
+        rows = parallel.run(_study_task, tasks, executor, progress=progress, cost=cost)
+    else:
+        with parallel.local_executor(workers, name="workers") as ex:
+            rows = parallel.run(_study_task, tasks, ex, progress=progress, cost=cost)
+    return pd.DataFrame(rows, columns=["chapter", "seconds", "pid"])
