@@ -458,18 +458,10 @@ class NSResult(response.PeriodicResult):
         for sign in (-1.0, 1.0):
             best = float(np.max(sign * x))
             idx = np.nonzero((sign * v[:-1] > 0) & (sign * v[1:] <= 0))[0]
-            for i in idx:
-                x0, x1, v0, v1 = x[i], x[i + 1], v[i] * h, v[i + 1] * h
-                # Hermite cubic p(s), s in [0, 1]; p'(s) = 0 where the velocity changes sign
-                a = 6 * x0 + 3 * v0 - 6 * x1 + 3 * v1
-                b = -6 * x0 - 4 * v0 + 6 * x1 - 2 * v1
-                c0 = v0
-                roots = np.roots([a, b, c0])  # leading zeros are dropped: linear or no root
-                for r in roots[np.isreal(roots)].real:
-                    if 0 <= r <= 1:
-                        p = ((2 * r**3 - 3 * r**2 + 1) * x0 + (r**3 - 2 * r**2 + r) * v0
-                             + (-2 * r**3 + 3 * r**2) * x1 + (r**3 - r**2) * v1)
-                        best = max(best, sign * p)
+            if idx.size:
+                p = _hermite_extrema(x[idx], x[idx + 1], v[idx] * h, v[idx + 1] * h)
+                if p.size:
+                    best = max(best, float(np.max(sign * p)))
             out.append(sign * best)
         return out[0], out[1]
 
@@ -478,6 +470,36 @@ class NSResult(response.PeriodicResult):
         th = self.time_history()
         steps = self.steps_per_period * self.nu
         return response.harmonics_of_samples(th[column].to_numpy()[:steps], n_harmonics)
+
+
+def _hermite_extrema(x0: NDArray, x1: NDArray, v0: NDArray, v1: NDArray) -> NDArray:
+    """The values at the stationary points in [0, 1] of the cubic Hermite interpolants
+    p(s) = H(x0, v0, x1, v1; s) of many steps at once (``v`` already times the step).
+
+    p'(s) = a s^2 + b s + c; its real roots, by the cancellation-free quadratic formula (a linear
+    p' where a = 0, none where a = b = 0), every root in [0, 1] evaluated; returned flat, in no
+    particular order."""
+    a = 6 * x0 + 3 * v0 - 6 * x1 + 3 * v1
+    b = -6 * x0 - 4 * v0 + 6 * x1 - 2 * v1
+    c = v0
+    roots = []
+    quad = a != 0.0
+    with np.errstate(invalid="ignore", divide="ignore"):
+        disc = b * b - 4.0 * a * c
+        ok = quad & (disc >= 0.0)
+        sq = np.sqrt(np.where(ok, disc, 0.0))
+        q = -0.5 * (b + np.where(b >= 0.0, sq, -sq))
+        roots.append(np.where(ok & (q != 0.0), q / a, np.nan))
+        roots.append(np.where(ok & (q != 0.0), c / q, np.where(ok, 0.0, np.nan)))  # q = 0: b = c = 0
+        lin = ~quad & (b != 0.0)
+        roots.append(np.where(lin, -c / b, np.nan))
+    r = np.stack(roots)
+    take = np.isfinite(r) & (r >= 0.0) & (r <= 1.0)
+    k = np.nonzero(take)
+    r = r[k]
+    x0, x1, v0, v1 = x0[k[1]], x1[k[1]], v0[k[1]], v1[k[1]]
+    return ((2 * r**3 - 3 * r**2 + 1) * x0 + (r**3 - 2 * r**2 + r) * v0
+            + (-2 * r**3 + 3 * r**2) * x1 + (r**3 - r**2) * v1)
 
 
 def _scaled_norm(r: NDArray, prep: _Prepared, omega: float) -> float:

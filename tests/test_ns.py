@@ -168,3 +168,27 @@ def test_spectra_of_an_hbm_solution_are_its_coefficients():
     np.testing.assert_allclose(amp[1:], np.hypot(a, b), atol=1e-12)
     big = np.hypot(a, b) > 1e-8
     np.testing.assert_allclose(np.exp(1j * ph[1:][big]), np.exp(1j * np.arctan2(-b, a)[big]), atol=1e-9)
+
+
+def test_the_hermite_extrema_are_the_stationary_values_np_roots_finds():
+    # the vectorised quadratic formula against np.roots interval by interval, degenerate cases
+    # included (a linear derivative, a constant one, a double root at 0, a root at an end)
+    from driveline.ns import _hermite_extrema
+
+    rng = np.random.default_rng(3)
+    x0, x1, v0, v1 = rng.normal(size=(4, 400))
+    x0[:3], x1[:3], v0[:3], v1[:3] = [1.0, 0.0, 0.0], [2.0, 1.0, 0.0], [1.0, 2.0, 0.0], [1.0, 0.0, 0.0]
+    x0[3], x1[3], v0[3], v1[3] = 0.0, 1.0, 0.0, 0.0            # p'(0) = 0 and p'(1) = 0
+    # (the second: p' = 2 - 2 s, linear, its root at the end s = 1)
+    got = _hermite_extrema(x0, x1, v0, v1)
+    want = []
+    for a0, a1, b0, b1 in zip(x0, x1, v0, v1):
+        a = 6 * a0 + 3 * b0 - 6 * a1 + 3 * b1
+        b = -6 * a0 - 4 * b0 + 6 * a1 - 2 * b1
+        for r in np.roots([a, b, b0]):
+            if np.isreal(r) and 0 <= r.real <= 1:
+                r = r.real
+                want.append((2 * r**3 - 3 * r**2 + 1) * a0 + (r**3 - 2 * r**2 + r) * b0
+                            + (-2 * r**3 + 3 * r**2) * a1 + (r**3 - r**2) * b1)
+    assert len(got) == len(want) > 100
+    np.testing.assert_allclose(np.sort(got), np.sort(want), rtol=1e-12, atol=1e-12)
