@@ -2,8 +2,9 @@
 
 Prints, from one run on this machine (best of --repeat):
   * the default sweep (pseudo-arclength, analytic Jacobian, Hill stability evaluated where
-    it can change), against the target of 0.4 s (issue 10), and as a ratio to the same sweep
-    with Hill's exponents at every point (the stability of the previous release);
+    it can change), against the target of 0.2 s (issue 21; 0.4 s before, issue 10), against
+    the 0.39 s measured when issue 21 was filed, and as a ratio to the same sweep with Hill's
+    exponents at every point (the stability of an earlier release);
   * the sweep without stability;
   * a baseline that solves the same residual at the same omega_bar points with
     scipy.optimize.fsolve (finite-difference Jacobian), each started from the previous
@@ -21,6 +22,9 @@ from scipy.optimize import fsolve
 
 import driveline as dl
 from driveline import hbm
+
+#: the target of the default sweep [s] (issue 21), and the time measured when the issue was filed [s]
+TARGET, FILED = 0.2, 0.39
 
 
 def best_of(fn, repeat):
@@ -58,8 +62,9 @@ def main() -> None:
     t_base, fails = best_of(baseline, 1)
     n = len(ws)
     print(f"points on the sweep: {n}; Hill evaluations: {sw.settings['hill_evaluations']} of {n}")
-    print(f"default sweep (stability where it can change): {t_default:8.3f} s   target <= 0.4 s: "
-          f"{'met' if t_default <= 0.4 else 'missed'} (ratio {t_default / 0.4:.2f})")
+    print(f"default sweep (stability where it can change): {t_default:8.3f} s   target <= {TARGET:g} s: "
+          f"{'met' if t_default <= TARGET else 'missed'} (ratio {t_default / TARGET:.2f}); "
+          f"{t_default / FILED:.2f} x the {FILED:g} s of issue 21")
     print(f"the same with Hill at every point:             {t_every:8.3f} s   default / this = "
           f"{t_default / t_every:.2f}")
     print(f"without stability:                             {t_plain:8.3f} s   ({1e3 * t_plain / n:.2f} ms/point)")
