@@ -11,6 +11,13 @@ Downloads
     ``results/``; a linked file that is not there is a build warning (an error
     in the book's strict build), so a link never points nowhere.
 
+The build's times
+    ``.. driveline-build-times::`` (on the design page) is a table of this
+    build: each chapter's study as ``python -m driveline compute`` timed it
+    (``book_timing.csv`` of the results folder, written before the build) and
+    its notebook's run time in the build (myst-nb's execution data). The table
+    is made when the pages are written, after every notebook has run.
+
 API reference
     ``.. driveline-module:: driveline.hbm`` documents a module: its
     docstring, then every public name (its ``__all__``) that it is the home
@@ -25,9 +32,12 @@ from __future__ import annotations
 import shutil
 from pathlib import Path
 
+import pandas as pd
 from docutils import nodes
 from sphinx.application import Sphinx
+from sphinx.transforms.post_transforms import SphinxPostTransform
 from sphinx.util import logging
+from sphinx.util.docutils import SphinxDirective
 
 from driveline.paths import results_dir
 from driveline.studies import REGISTRY
@@ -229,6 +239,81 @@ def _api_directive():
     return DrivelineModule
 
 
+#: the compute step's table in the results folder (a timing: never committed, never compared)
+TIMING_FILE = "book_timing.csv"
+
+
+class BuildTimesNode(nodes.General, nodes.Element):
+    """Where the build's times go (replaced when the page is written)."""
+
+
+class BuildTimes(SphinxDirective):
+    """``.. driveline-build-times::``: the placeholder of the build's table of times."""
+
+    def run(self) -> list[nodes.Node]:
+        from myst_nb.sphinx_ import NbMetadataCollector
+
+        # myst-nb's own marker: rewrite this page when a notebook's execution data change
+        NbMetadataCollector.set_doc_data(self.env, self.env.docname, "has_exec_table", True)
+        return [BuildTimesNode()]
+
+
+def _row(cells: list[str]) -> nodes.row:
+    row = nodes.row()
+    for c in cells:
+        row += nodes.entry("", nodes.paragraph(text=c))
+    return row
+
+
+def build_times_table(runtimes: dict[str, float | None], studies: pd.DataFrame | None) -> nodes.table:
+    """The table: chapter, its study's seconds in the compute step, its notebook's seconds in the build.
+
+    ``runtimes``: notebook (file stem) -> seconds or None; ``studies``: the
+    compute step's table (``chapter``, ``seconds``; a row ``all studies
+    (wall)``), or None when the build had no compute step.
+    """
+    study = {} if studies is None else dict(zip(studies["chapter"], studies["seconds"]))
+    header = ["chapter", "notebook", "study in the compute step [s]", "notebook in the build [s]"]
+    table = nodes.table(classes=["colwidths-auto", "driveline-build-times"])
+    group = nodes.tgroup(cols=len(header))
+    table += group
+    for _ in header:
+        group += nodes.colspec(colwidth=25)
+    head = nodes.thead()
+    head += _row(header)
+    group += head
+    body = nodes.tbody()
+
+    def fmt(v: float | None) -> str:
+        return "-" if v is None or pd.isna(v) else f"{v:.0f}"
+
+    total_nb = 0.0
+    for c in REGISTRY:
+        rt = runtimes.get(c.notebook)
+        total_nb += rt or 0.0
+        body += _row([c.name, c.notebook, fmt(study.get(c.name)), fmt(rt)])
+    body += _row(["all", "", fmt(study.get("all studies (wall)")) + " (wall)" if study else "-",
+                  f"{total_nb:.0f} (sum)"])
+    group += body
+    return table
+
+
+class BuildTimesTransform(SphinxPostTransform):
+    """Fill the build's table once every notebook has run."""
+
+    default_priority = 8
+
+    def run(self, **kwargs) -> None:
+        from myst_nb.sphinx_ import NbMetadataCollector
+
+        data = NbMetadataCollector.get_doc_data(self.env)
+        runtimes = {name: (d.get("exec_data") or {}).get("runtime") for name, d in data.items()}
+        path = results_dir() / TIMING_FILE
+        studies = pd.read_csv(path) if path.exists() else None
+        for node in list(self.document.findall(BuildTimesNode)):
+            node.replace_self(build_times_table(runtimes, studies))
+
+
 def setup_api(app: Sphinx) -> None:
     app.add_directive("driveline-module", _api_directive())
 
@@ -237,4 +322,7 @@ def setup(app: Sphinx) -> dict:
     app.connect("doctree-resolved", add_downloads)
     app.connect("build-finished", copy_results)
     setup_api(app)
+    app.add_node(BuildTimesNode)
+    app.add_directive("driveline-build-times", BuildTimes)
+    app.add_post_transform(BuildTimesTransform)
     return {"version": "1.0", "parallel_read_safe": True, "parallel_write_safe": True}
