@@ -8,6 +8,11 @@ place (atomic on POSIX: an interrupted write leaves no half-written entry
 under the key), and stores a checksum of its payload: an entry that does not
 unpickle or whose checksum does not match is discarded and recomputed.
 
+**One key per value.** The key binds the arguments with their defaults
+applied, and reads ``params=None`` as the paper's parameters (what every
+study makes of None): ``study()``, ``study(harmonics=6)`` and
+``study(DrivelineParams.paper())`` are one entry.
+
 **Computed once, by one process.** Processes that share the cache (the
 chapters computed in parallel before the book, two notebooks at once) take
 a lock per key (``<entry>.lock``, an advisory ``flock``) while they compute
@@ -15,7 +20,8 @@ it: the second process to ask for a result being computed waits for the
 first and then reads its entry, instead of computing it again. The studies
 call one another only downwards (a chapter's study uses the procedure map,
 the exact branch; never the reverse), so no two processes wait on each
-other.
+other. Each computation is logged in the folder's ``computed.log`` (entry,
+process, seconds), so that a build can show that it computed nothing twice.
 
 The cache lives in ``.cache/studies/`` of the repository, or in
 ``$DRIVELINE_CACHE_DIR``. Set ``DRIVELINE_CACHE=0`` to bypass it. The test
@@ -33,6 +39,7 @@ import inspect
 import os
 import pickle
 import tempfile
+import time
 from pathlib import Path
 from typing import Any, Callable, Iterator
 
@@ -139,6 +146,28 @@ def _store(path: Path, key: str, value: Any) -> None:
             os.unlink(tmp)
 
 
+#: the cache folder's log of computations: one line per entry computed (``name pid seconds``)
+JOURNAL = "computed.log"
+
+
+def _journal(path: Path, seconds: float) -> None:
+    """Append the computation of the entry ``path`` to the folder's :data:`JOURNAL` (one short
+    line, written at once: lines of several processes do not interleave)."""
+    with open(path.parent / JOURNAL, "a") as fh:
+        fh.write(f"{path.name} {os.getpid()} {seconds:.3f}\n")
+
+
+def _canonical(arguments: dict[str, Any]) -> dict[str, Any]:
+    """The arguments as the key sees them: ``params=None`` is the paper's parameters, which every study
+    makes of it (``studies.paper_params``), so that ``study()`` and ``study(DrivelineParams.paper())``,
+    a notebook's call and another study's, are one entry and one computation."""
+    if "params" in arguments and arguments["params"] is None:
+        from .params import DrivelineParams
+
+        arguments["params"] = DrivelineParams.paper()
+    return arguments
+
+
 @contextlib.contextmanager
 def _locked(path: Path) -> Iterator[None]:
     """Hold the lock of the entry ``path`` (``path`` + ``.lock``, an exclusive ``flock``) for the block;
@@ -180,7 +209,7 @@ def cached(fn: Callable) -> Callable:
         # keyed on every argument's value, defaults included: f() and f(harmonics=6) are one entry
         bound = sig.bind(*args, **kwargs)
         bound.apply_defaults()
-        key = key_for(f"{fn.__module__}.{fn.__qualname__}", (), dict(bound.arguments))
+        key = key_for(f"{fn.__module__}.{fn.__qualname__}", (), _canonical(dict(bound.arguments)))
         path = cache_dir() / f"{fn.__name__}-{key}.pkl"
         ok, value = _load(path, key)
         if ok:
@@ -189,8 +218,10 @@ def cached(fn: Callable) -> Callable:
             ok, value = _load(path, key)   # computed by another process while this one waited
             if ok:
                 return value
+            t0 = time.perf_counter()
             value = fn(*args, **kwargs)
             _store(path, key, value)
+            _journal(path, time.perf_counter() - t0)
         return value
 
     wrapper.uncached = fn  # type: ignore[attr-defined]

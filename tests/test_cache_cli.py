@@ -41,6 +41,27 @@ def test_cache_keys_on_the_values_defaults_included(counted):
     assert calls == [2]
 
 
+def test_cache_reads_params_none_as_the_papers_parameters(tmp_path, monkeypatch):
+    # a notebook's study() and another study's study(p) are one computation
+    import driveline as dl
+
+    monkeypatch.setenv("DRIVELINE_CACHE", "1")
+    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path / "cache"))
+    calls = []
+
+    @cache.cached
+    def study(params=None, n=1):
+        calls.append(params)
+        return n
+
+    study()
+    study(dl.DrivelineParams.paper())
+    study(params=None, n=1)
+    assert len(calls) == 1
+    study(dl.DrivelineParams.paper().replace(eps2=1e-9))
+    assert len(calls) == 2
+
+
 def test_cache_recomputes_after_a_library_change(counted, monkeypatch):
     study, calls, _ = counted
     study(1)
