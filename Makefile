@@ -1,6 +1,6 @@
 # The two commands of the README:
-#   make book   set up .venv, compute every chapter's study (several at once, into the results
-#               cache), then build the whole book (every notebook executed, its study read back)
+#   make book   set up .venv and build the whole book (every notebook executed), every chapter's
+#               study computed beside it, several at once, into the results cache the notebooks read
 #   make test   set up .venv and Chromium, run every test (they execute every notebook too)
 # Also:
 #   make fast   the fast layer only (pytest -m "not book"), for the edit-test loop
@@ -25,8 +25,7 @@ $(STAMP): environment.txt pyproject.toml
 	touch $(STAMP)
 
 book: $(STAMP)
-	$(PY) -m driveline compute
-	$(VENV)/bin/jupyter-book build book --all --warningiserror --nitpick --keep-going
+	$(PY) -m driveline book
 	@echo "site written to book/_build/html/index.html"
 
 # the browser test drives Debian's chromium; install it when it is missing (needs root)

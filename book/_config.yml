@@ -42,7 +42,7 @@ sphinx:
     # the offline build has no inventories of other projects (no intersphinx: no network), so the
     # types of numpy, pandas, matplotlib and the standard library in signatures cannot be linked
     nitpick_ignore_regex:
-      - [py:class, "(numpy|pandas|matplotlib|scipy|pathlib|concurrent|collections|numbers|enum|typing)(\\..*)?"]
+      - [py:class, "(numpy|pandas|matplotlib|scipy|pathlib|concurrent|collections|numbers|enum|typing|subprocess)(\\..*)?"]
       - [py:class, "(np|pd|npt)\\..*"]
       # private helpers named in signatures: an HTML fragment, the exact solver's internal state
       - [py:class, "driveline\\.report\\._HTML"]

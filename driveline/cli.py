@@ -14,7 +14,8 @@ The commands::
                compute the chapters' studies into the results cache, several at once (--workers N
                processes, default every core), so that the notebooks only draw; one line per
                study with its time; default every chapter
-  book         compute every study (as compute does), then build the site (book/_build/html)
+  book         build the site (book/_build/html), every study computed beside it (as compute
+               does, several at once) while the notebooks run
   check        compute every study into a new, empty cache (as compute does), execute every
                chapter into a temporary folder and compare with data/results/; exit 1 with a
                readable diff on a regression
@@ -47,7 +48,6 @@ import hashlib
 import inspect
 import os
 import signal
-import subprocess
 import sys
 import tempfile
 import time
@@ -459,10 +459,9 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         return 0
     if args.cmd == "book":
-        _compute(None, None)
-        jb = Path(sys.executable).with_name("jupyter-book")
-        return subprocess.call([str(jb), "build", str(BOOK), "--all", "--warningiserror", "--nitpick",
-                                "--keep-going"])
+        from .prefetch import build_book
+
+        return build_book(BOOK).returncode
     # check
     from .regression import compare_dirs
 

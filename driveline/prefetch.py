@@ -16,22 +16,31 @@ Table 4 and Fig. 14; the exact branch; the unsmoothed harmonic balance's
 sweeps) is computed once: the first study to need it computes it, holding the
 cache entry's lock, and the others wait for it and read it.
 
-``python -m driveline compute [CHAPTER ...]`` runs it (``make book`` does,
-before the build).
+``python -m driveline compute [CHAPTER ...]`` runs it. :func:`build_book`
+(``make book``, ``python -m driveline book``, the test build) runs it beside
+the book's build: the notebooks start at once, in the book's order, and each
+finds its study stored, waits for it while another process computes it, or
+computes it itself (and the compute step, reaching it, reads it). The
+notebooks' own work (a kernel, the figures) overlaps the studies' instead of
+following it.
 """
 
 from __future__ import annotations
 
 import os
+import subprocess
+import sys
+import tempfile
 import time
 from concurrent.futures import Executor
+from pathlib import Path
 from typing import Any, Callable, Sequence
 
 import pandas as pd
 
 from . import cache, parallel
 
-__all__ = ["COST", "compute"]
+__all__ = ["COST", "compute", "build_book"]
 
 #: each chapter's study from clean [s] in a build on the 2-core machine (``python -m driveline profile``
 #: and the build's own times): the order the studies start in, dearest first (a chapter not listed
@@ -103,3 +112,50 @@ def compute(chapters: Sequence[str] | None = None, workers: int | None = None,
         with parallel.local_executor(workers, name="workers") as ex:
             rows = parallel.run(_study_task, tasks, ex, progress=progress, cost=cost)
     return pd.DataFrame(rows, columns=["chapter", "seconds", "pid"])
+
+
+def build_book(source: str | Path, path_output: str | Path | None = None, env: dict[str, str] | None = None,
+               capture: bool = False, timeout: float | None = None) -> subprocess.CompletedProcess:
+    """Build the book (``jupyter-book build --all``, strict) with ``python -m driveline compute`` beside it.
+
+    Parameters
+    ----------
+    source : str or Path
+        The book's folder (``book/``).
+    path_output : str or Path, optional
+        Where the site goes (``--path-output``); default the book's ``_build/``.
+    env : dict, optional
+        The environment of both (the results and cache folders); default this process's.
+    capture : bool
+        Capture both outputs (in the result's ``stdout`` and ``stderr``, the
+        compute step's after the build's) instead of passing them through.
+    timeout : float, optional
+        Seconds the build may take (``subprocess.TimeoutExpired`` after, both stopped).
+
+    Returns
+    -------
+    subprocess.CompletedProcess
+        ``returncode`` 0 when both succeeded, else the build's (or the compute step's when only it
+        failed). A failed build stops the compute step.
+    """
+    env = dict(os.environ if env is None else env)
+    jb = [str(Path(sys.executable).with_name("jupyter-book")), "build", str(source), "--all", "--warningiserror",
+          "--nitpick", "--keep-going"] + ([] if path_output is None else ["--path-output", str(path_output)])
+    with tempfile.TemporaryFile("w+") as log:
+        out = log if capture else None
+        pre = subprocess.Popen([sys.executable, "-m", "driveline", "compute"], env=env, stdout=out,
+                               stderr=subprocess.STDOUT if capture else None, text=True)
+        try:
+            res = subprocess.run(jb, env=env, capture_output=capture, text=True, timeout=timeout)
+        except BaseException:
+            pre.terminate()
+            pre.wait()
+            raise
+        if res.returncode != 0:
+            pre.terminate()
+        pre.wait(timeout)
+        log.seek(0)
+        pre_out = log.read() if capture else ""
+    code = res.returncode or pre.returncode
+    return subprocess.CompletedProcess(jb, code, (res.stdout or "") if capture else None,
+                                       ((res.stderr or "") + "\n--- compute ---\n" + pre_out) if capture else None)

@@ -16,6 +16,7 @@ import yaml
 from prose_math import is_prose, running_words
 
 from driveline import REPO_ROOT
+from driveline.prefetch import build_book
 from driveline.regression import compare_dirs
 from driveline.studies import REGISTRY
 
@@ -36,26 +37,17 @@ def _toc_files() -> list[str]:
 def _build(src: Path, out: Path, results: Path, compute: bool = True) -> subprocess.CompletedProcess:
     # results to a folder of their own; the studies' cache in a new, empty folder, so that
     # every result is computed from scratch once and shared by the chapters that use it. As
-    # `make book` does, the studies are computed first, several at once (python -m driveline
-    # compute), then the book is built and its notebooks read them back
-    cache = results.parent / "cache"
+    # `make book` does, the studies are computed beside the build (python -m driveline compute,
+    # several at once), whose notebooks read them back, wait for them, or compute them first
     env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results), DRIVELINE_CACHE="1",
-               DRIVELINE_CACHE_DIR=str(cache))
+               DRIVELINE_CACHE_DIR=str(results.parent / "cache"))
     if compute:
-        pre = subprocess.run([sys.executable, "-m", "driveline", "compute"], capture_output=True, text=True,
-                             env=env, timeout=1800)
-        if pre.returncode != 0:
-            return pre
-    (results.parent / "computed.txt").write_text("\n".join(sorted(_entries(cache))))
+        return build_book(src, out, env, capture=True, timeout=1800)
     return subprocess.run(
         [*JB, "build", str(src), "--all", "--path-output", str(out), "--warningiserror", "--nitpick",
          "--keep-going"],
         capture_output=True, text=True, env=env, timeout=1800,
     )
-
-
-def _entries(cache: Path) -> set[str]:
-    return {p.name for p in cache.glob("*.pkl")} if cache.is_dir() else set()
 
 
 @pytest.fixture(scope="module")
@@ -66,13 +58,17 @@ def built(tmp_path_factory):
     return tmp
 
 
-def test_the_notebooks_find_every_study_computed_before_them(built):
-    # python -m driveline compute left nothing for the notebooks to compute: the build added no
-    # entry to the results cache (each would be a computation done in a notebook, serially)
-    before = set((built / "computed.txt").read_text().split())
-    after = _entries(built / "cache")
-    assert before, "compute stored nothing"
-    assert after == before, f"the notebooks computed {sorted(after - before)} themselves"
+def test_the_build_computes_every_study_once(built):
+    # the compute step and the notebooks share the cache: each entry is computed by one process,
+    # once (the lock), and every chapter's study is among them
+    from driveline.cache import JOURNAL
+
+    lines = (built / "cache" / JOURNAL).read_text().split()
+    names = lines[0::3]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    assert not twice, f"computed more than once: {twice}"
+    studies = {n.rsplit("-", 1)[0] for n in names}
+    assert {c.study.__name__ for c in REGISTRY} <= studies, sorted({c.study.__name__ for c in REGISTRY} - studies)
 
 
 def test_every_notebook_is_in_the_toc_and_stored_without_outputs():
@@ -159,7 +155,9 @@ def test_a_failing_cell_fails_the_build(tmp_path):
     nb.cells = [nbformat.v4.new_markdown_cell("# Broken"), nbformat.v4.new_code_cell("1 / 0")]
     nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
     nbformat.write(nb, src / "broken.ipynb")
-    res = _build(src, tmp_path / "out", tmp_path / "results", compute=False)
+    # beside the compute step, as make book runs: the failed build stops it (build_book returns only
+    # when both ended)
+    res = _build(src, tmp_path / "out", tmp_path / "results")
     assert res.returncode != 0
     assert "ZeroDivisionError" in res.stdout + res.stderr
 

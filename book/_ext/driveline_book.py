@@ -274,6 +274,7 @@ def build_times_table(runtimes: dict[str, float | None], studies: pd.DataFrame |
     """
     study = {} if studies is None else dict(zip(studies["chapter"], studies["seconds"]))
     header = ["chapter", "notebook", "study in the compute step [s]", "notebook in the build [s]"]
+    # (the compute step's time of a study a notebook computed first is its wait and read)
     table = nodes.table(classes=["colwidths-auto", "driveline-build-times"])
     group = nodes.tgroup(cols=len(header))
     table += group
