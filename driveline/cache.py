@@ -14,7 +14,7 @@ study makes of None): ``study()``, ``study(harmonics=6)`` and
 ``study(DrivelineParams.paper())`` are one entry.
 
 **Computed once, by one process.** Processes that share the cache (the
-chapters computed in parallel before the book, two notebooks at once) take
+compute step beside the book's notebooks, two notebooks at once) take
 a lock per key (``<entry>.lock``, an advisory ``flock``) while they compute
 it: the second process to ask for a result being computed waits for the
 first and then reads its entry, instead of computing it again. The studies

@@ -278,7 +278,7 @@ def _compute(chapters: list[str] | None, workers: int | None) -> None:
     """:func:`driveline.prefetch.compute`, a line on standard error per study finished."""
     import pandas as pd
 
-    from .prefetch import compute
+    from .prefetch import TIMING_FILE, compute
 
     t0 = time.perf_counter()
     names = chapters or [c.name for c in REGISTRY]
@@ -292,7 +292,7 @@ def _compute(chapters: list[str] | None, workers: int | None) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     # a timing: the design page shows it, the regeneration check never compares it
     pd.concat([table[["chapter", "seconds"]], pd.DataFrame([{"chapter": "all studies (wall)", "seconds": wall}])]
-              ).to_csv(folder / "book_timing.csv", index=False)
+              ).to_csv(folder / TIMING_FILE, index=False)
     slow = table.sort_values("seconds", ascending=False).head(5)
     print(f"studies computed in {wall:.0f} s (longest: "
           + ", ".join(f"{r.chapter} {r.seconds:.0f} s" for r in slow.itertuples()) + ")",

@@ -1,9 +1,9 @@
-"""The book's studies computed before its notebooks, in parallel, into the results cache.
+"""The book's studies computed several at once into the results cache, beside or before its notebooks.
 
 A build executes the chapter notebooks one after the other; each computes its
 study, and a study that is serial in parts (a bisection's last steps, the exact
 branch's continuation, a chapter's own sweeps) leaves the other cores idle.
-:func:`compute` runs the chapters' studies first, several at once (a process
+:func:`compute` runs the chapters' studies several at once (a process
 pool of :func:`~driveline.parallel.workers` processes, or any executor: a Dask
 cluster's), each storing its result in the results cache
 (:mod:`driveline.cache`); the notebooks then find their studies there and only
@@ -40,7 +40,11 @@ import pandas as pd
 
 from . import cache, parallel
 
-__all__ = ["COST", "compute", "build_book"]
+__all__ = ["COST", "TIMING_FILE", "compute", "build_book"]
+
+#: the compute step's table of times in the results folder (``python -m driveline compute`` writes it,
+#: the design page shows it; a timing: never committed, never compared)
+TIMING_FILE = "book_timing.csv"
 
 #: each chapter's study from clean [s] in a build on the 2-core machine (``python -m driveline profile``
 #: and the build's own times): the order the studies start in, dearest first (a chapter not listed
@@ -94,13 +98,9 @@ def compute(chapters: Sequence[str] | None = None, workers: int | None = None,
         results cache is switched off (``DRIVELINE_CACHE=0``: the notebooks
         would recompute everything).
     """
-    from .studies.registry import REGISTRY
+    from .studies.registry import chapters as chapters_of
 
-    known = [c.name for c in REGISTRY]
-    names = known if chapters is None else list(chapters)
-    bad = [n for n in names if n not in known]
-    if bad:
-        raise ValueError(f"chapters must be chapter names ({', '.join(known)}), got {bad}")
+    names = [c.name for c in chapters_of(chapters)]
     if not cache.enabled():
         raise ValueError(f"DRIVELINE_CACHE must be on for compute (the notebooks read the studies from "
                          f"the cache), got DRIVELINE_CACHE={os.environ.get('DRIVELINE_CACHE')!r}")

@@ -92,20 +92,16 @@ def profile(chapters: Sequence[str] | None = None, progress: Callable[[str], Non
     ValueError
         For a name that is not a chapter (the message lists them).
     """
-    from .studies.registry import REGISTRY
+    from .studies.registry import chapters as chapters_of
 
-    known = {c.name: c for c in REGISTRY}
-    names = [c.name for c in REGISTRY] if chapters is None else list(chapters)
-    bad = [n for n in names if n not in known]
-    if bad:
-        raise ValueError(f"chapters must be chapter names ({', '.join(known)}), got {bad}")
+    todo = chapters_of(chapters)
     rows = []
     saved = {k: os.environ.get(k) for k in ("DRIVELINE_WORKERS", "DRIVELINE_CACHE", "DRIVELINE_CACHE_DIR")}
     with tempfile.TemporaryDirectory() as cache:
         os.environ.update({"DRIVELINE_WORKERS": "1", "DRIVELINE_CACHE": "1", "DRIVELINE_CACHE_DIR": cache})
         try:
-            for n in names:
-                c = known[n]
+            for c in todo:
+                n = c.name
                 if progress is not None:
                     progress(n)
                 with counting() as calls:

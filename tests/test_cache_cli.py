@@ -282,14 +282,12 @@ def test_compute_stores_the_studies_the_notebooks_then_read(tmp_path, monkeypatc
     def no_store(*a):
         raise AssertionError("computed again")
 
-    monkeypatch.setattr(cache, "_store", no_store)
-    assert chapter("fig03").study().name == "fig03" and chapter("fig02").study().name == "fig02"
-    monkeypatch.undo()
-    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path / "cache"))
-    monkeypatch.setenv("DRIVELINE_RESULTS_DIR", str(tmp_path / "results"))
+    with monkeypatch.context() as m:
+        m.setattr(cache, "_store", no_store)
+        assert chapter("fig03").study().name == "fig03" and chapter("fig02").study().name == "fig02"
     # the command line writes the timing table the design page shows
     assert cli.main(["compute", "fig03", "--workers", "1"]) == 0
-    timing = (tmp_path / "results" / "book_timing.csv").read_text().splitlines()
+    timing = (tmp_path / "results" / prefetch.TIMING_FILE).read_text().splitlines()
     assert timing[0] == "chapter,seconds" and timing[1].startswith("fig03,") and "all studies (wall)" in timing[2]
     assert "studies computed in" in capsys.readouterr().err
 

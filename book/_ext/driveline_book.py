@@ -40,6 +40,7 @@ from sphinx.util import logging
 from sphinx.util.docutils import SphinxDirective
 
 from driveline.paths import results_dir
+from driveline.prefetch import TIMING_FILE
 from driveline.studies import REGISTRY
 
 logger = logging.getLogger(__name__)
@@ -237,10 +238,6 @@ def _api_directive():
             return list(doc.children)
 
     return DrivelineModule
-
-
-#: the compute step's table in the results folder (a timing: never committed, never compared)
-TIMING_FILE = "book_timing.csv"
 
 
 class BuildTimesNode(nodes.General, nodes.Element):

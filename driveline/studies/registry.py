@@ -8,14 +8,14 @@ the README differs from :func:`markdown_table`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, Sequence
 
 import pandas as pd
 
 from . import effect, feasibility_study, hbm_sweeps, hbm_vs_ns, maps, mechanism, model, smoothing, unsmoothed
 from ._base import Study
 
-__all__ = ["Chapter", "REGISTRY", "chapter", "frame", "markdown_table"]
+__all__ = ["Chapter", "REGISTRY", "chapter", "chapters", "frame", "markdown_table"]
 
 
 @dataclass(frozen=True)
@@ -174,6 +174,33 @@ def chapter(name: str) -> Chapter:
         if c.name == name:
             return c
     raise ValueError(f"name must be one of {', '.join(c.name for c in REGISTRY)}, got {name!r}")
+
+
+def chapters(names: Sequence[str] | None = None) -> list[Chapter]:
+    """The chapters of some names, in the order given (default every chapter, in the book's order).
+
+    Parameters
+    ----------
+    names : sequence of str, optional
+        Short names such as ``"fig07"``.
+
+    Returns
+    -------
+    list of Chapter
+        One per name.
+
+    Raises
+    ------
+    ValueError
+        For a name that is not a chapter's (the message lists them all).
+    """
+    if names is None:
+        return list(REGISTRY)
+    known = {c.name: c for c in REGISTRY}
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise ValueError(f"chapters must be chapter names ({', '.join(known)}), got {bad}")
+    return [known[n] for n in names]
 
 
 def frame() -> pd.DataFrame:
