@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass
 from typing import Callable
@@ -9,6 +10,7 @@ from typing import Callable
 import numpy as np
 import scipy.linalg as sla
 from numpy.typing import NDArray
+from scipy.linalg.lapack import dgetrf, dgetrs
 
 Fun = Callable[..., tuple[NDArray[np.float64], NDArray[np.float64] | None]]
 
@@ -76,26 +78,40 @@ def newton(
     return out
 
 
+def _norm(r: NDArray[np.float64]) -> float:
+    """``np.linalg.norm(r)`` of a real vector, the same arithmetic (``sqrt(r . r)``) without its dispatch."""
+    return math.sqrt(float(r.dot(r)))
+
+
+def _newton_step(J: NDArray[np.float64], r: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``-J^{-1} r`` by LAPACK's LU (getrf, getrs: what ``scipy.linalg.lu_factor`` and ``lu_solve`` call,
+    without their per-call dispatch); raises ``LinAlgError`` when a pivot is exactly zero."""
+    lu, piv, info = dgetrf(np.asarray(J, dtype=np.float64))
+    if info < 0 or np.any(np.abs(np.diag(lu)) == 0.0):
+        raise np.linalg.LinAlgError
+    dx, info = dgetrs(lu, piv, np.asarray(r, dtype=np.float64))
+    if info != 0:
+        raise np.linalg.LinAlgError
+    return -dx
+
+
 def _newton(fun: Fun, x0: NDArray[np.float64], tol: float, max_iter: int, max_halvings: int,
             record: list[tuple[float, float]] | None = None) -> NewtonResult:
     x = np.array(x0, dtype=float)
     r, J = fun(x, True)
     nfev = njev = 1
-    norm = float(np.linalg.norm(r))
+    norm = _norm(r)
     if record is not None:
         record.append((norm, 1.0))
     for it in range(max_iter + 1):
-        if not np.isfinite(norm) or not np.all(np.isfinite(J)):
+        if not math.isfinite(norm) or not np.isfinite(J).all():
             return NewtonResult(x, False, NON_FINITE, MESSAGES[NON_FINITE], it, nfev, njev, norm, J)
         if norm <= tol:
             return NewtonResult(x, True, CONVERGED, MESSAGES[CONVERGED], it, nfev, njev, norm, J)
         if it == max_iter:
             break
         try:
-            lu = sla.lu_factor(J, check_finite=False)
-            if np.any(np.abs(np.diag(lu[0])) == 0.0):
-                raise np.linalg.LinAlgError
-            dx = -sla.lu_solve(lu, r, check_finite=False)
+            dx = _newton_step(J, r)
         except (np.linalg.LinAlgError, ValueError):
             return NewtonResult(x, False, SINGULAR, MESSAGES[SINGULAR], it, nfev, njev, norm, J)
         # the full step, with its Jacobian (usually accepted)
@@ -103,16 +119,16 @@ def _newton(fun: Fun, x0: NDArray[np.float64], tol: float, max_iter: int, max_ha
         rt, Jt = fun(xt, True)
         nfev += 1
         njev += 1
-        nt = float(np.linalg.norm(rt))
+        nt = _norm(rt)
         step = 1.0
-        if not (np.isfinite(nt) and nt <= (1.0 - 1e-4) * norm):
+        if not (math.isfinite(nt) and nt <= (1.0 - 1e-4) * norm):
             for _ in range(max_halvings - 1):
                 step *= 0.5
                 xt = x + step * dx
                 rt, _ = fun(xt, False)
                 nfev += 1
-                nt = float(np.linalg.norm(rt))
-                if np.isfinite(nt) and nt <= (1.0 - 1e-4 * step) * norm:
+                nt = _norm(rt)
+                if math.isfinite(nt) and nt <= (1.0 - 1e-4 * step) * norm:
                     break
             else:
                 if record is not None:

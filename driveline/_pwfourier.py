@@ -475,7 +475,13 @@ def product_block(sums: ArrayLike, n_rows: int, n_cols: int) -> NDArray[np.float
     if T.ndim != 2 or T.shape[0] != 2 or T.shape[1] < nr + nq + 1:
         _v.fail("sums", f"an array of shape (2, L) with L >= n_rows + n_cols + 1 = {nr + nq + 1}",
                 f"an array of shape {T.shape}")
-    i1, f1, i2, f2 = _block_tables(nr, nq, T.shape[1])
+    return block(T, nr, nq)
+
+
+def block(T: NDArray[np.float64], n_rows: int, n_cols: int) -> NDArray[np.float64]:
+    """:func:`product_block` of sums already checked (a float array of shape (2, L), L large enough):
+    the inner loops' form, without the checks."""
+    i1, f1, i2, f2 = _block_tables(n_rows, n_cols, T.shape[1])
     flat = T.ravel()
     return f1 * flat.take(i1) + f2 * flat.take(i2)
 

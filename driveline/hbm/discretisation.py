@@ -283,7 +283,7 @@ class HarmonicBalance:
             T = np.concatenate([F.real, -F.imag])
         else:
             T = self._CS @ j
-        return _pwfourier.product_block(T.reshape(2, 2 * self.N + 1), self.N, self.N)
+        return _pwfourier.block(T.reshape(2, 2 * self.N + 1), self.N, self.N)
 
     def element_projection(self, z: NDArray[np.float64], jacobian: bool = True
                            ) -> tuple[NDArray[np.float64], list[NDArray[np.float64]] | None, list]:
@@ -315,7 +315,7 @@ class HarmonicBalance:
                 projections.append(pr)
                 forces[e] = self._kel[e] * pr.force
                 if jacobian:
-                    blocks.append(self._kel[e] * _pwfourier.product_block(pr.sums, self.N, self.N))
+                    blocks.append(self._kel[e] * _pwfourier.block(pr.sums, self.N, self.N))
             return forces, blocks, projections
         # the deflections at the samples, the laws there, projected back (AFT)
         Wd = self._synthesis(Zw)
