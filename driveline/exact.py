@@ -346,6 +346,54 @@ def _bracketed_root(lo, hi, t0, lam, c, P, nu, sec, a, level, side, rate):
     return x
 
 
+@njit(cache=True)
+def _grid_point(k, m, tau_max):
+    """``np.linspace(0.0, tau_max, m)[k]`` without the array: the same arithmetic (k times the step
+    ``tau_max / (m - 1)``, the last point ``tau_max`` itself)."""
+    if k >= m - 1:
+        return tau_max
+    h = tau_max / (m - 1)
+    if h == 0.0:
+        return (k / (m - 1)) * tau_max
+    return k * h
+
+
+@njit(cache=True)
+def _sign(x):
+    """``np.sign`` of a float (NaN for NaN, so that it differs from every sign, as ``np.sign`` does)."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    if x == 0.0:
+        return 0.0
+    return math.nan
+
+
+@njit(cache=True)
+def _rate_zeros(tau_max, m, t0, lam, c, P, nu, sec, a):
+    """The values of ``w = a . q`` at both ends of a segment and at every zero of its rate inside it (the
+    candidates for its extremes): the grid of ``m`` samples, a sign change of the rate between two samples
+    refined to the resolution of double precision."""
+    x, xd = _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a)
+    out = np.empty(m + 1)
+    out[0] = x[0]
+    out[1] = x[m - 1]
+    k = 2
+    for j in range(m - 1):
+        if _sign(xd[j]) != _sign(xd[j + 1]):
+            s_ = _bracketed_root(_grid_point(j, m, tau_max), _grid_point(j + 1, m, tau_max),
+                                 t0, lam, c, P, nu, sec, a, 0.0, -1.0, True)
+            out[k] = _deflection_at(s_, t0, lam, c, P, nu, sec, a)[0]
+            k += 1
+    return out[:k]
+
+
+def _grid_size(mode: _Mode, tau: float) -> int:
+    """Samples of a segment of length ``tau`` in a mode: one per 0.4 / |its fastest eigenvalue|, at least 8."""
+    return max(8, int(math.ceil(tau * mode.fastest / 0.4)) + 1)
+
+
 def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
                  fresh: tuple[int, float] | None, touches: list) -> tuple[float, int, int] | None:
     """The first time tau in (0, tau_max] at which an element leaves its piece: (tau, element, side).
@@ -359,8 +407,11 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
     that stays within 1e-9 of the boundary's size without crossing is a
     grazing touch, recorded in ``touches``.
     """
-    n_grid = max(8, int(math.ceil(tau_max * mode.fastest / 0.4)) + 1)
-    tau = np.linspace(0.0, tau_max, n_grid)
+    n_grid = _grid_size(mode, tau_max)
+
+    def tau(k: int) -> float:
+        return _grid_point(k, n_grid, tau_max)
+
     best = None
     for e, b in enumerate(ex.breaks):
         i = mode.pieces[e]
@@ -382,25 +433,25 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
             for k in np.nonzero((gd[:-1] < 0) & (gd[1:] > 0))[0]:
                 if k >= k_out:
                     break
-                sm = _bracketed_root(tau[k], tau[k + 1], *args, level, side, True)
+                sm = _bracketed_root(tau(k), tau(k + 1), *args, level, side, True)
                 gm = _g_at(sm, *args, level, side, False)[0]
                 if gm <= 0.0:
-                    hit = _bracketed_root(tau[k], sm, *args, level, side, False) if g[k] > 0 else sm
+                    hit = _bracketed_root(tau(k), sm, *args, level, side, False) if g[k] > 0 else sm
                     break
                 if gm < 1e-9 * max(abs(level), 1e-300):
                     touches.append((t0 + sm, e, level, gm))
             if hit is None and k_out < n_grid:
                 k = k_out
-                lo = tau[k]
+                lo = tau(k)
                 if is_fresh and k == 0:
                     # leaving the boundary just crossed and coming back within one sample:
                     # bracket from the maximum of g in between
                     if gd[0] > 0 and gd[1] < 0:
-                        lo = _bracketed_root(tau[0], tau[1], *args, level, side, True)
+                        lo = _bracketed_root(tau(0), tau(1), *args, level, side, True)
                     if _g_at(lo, *args, level, side, False)[0] <= 0.0:
                         continue                             # never left: a grazing start
                 glo = _g_at(lo, *args, level, side, False)[0]
-                hit = _bracketed_root(lo, tau[k + 1], *args, level, side, False) if glo > 0 else lo
+                hit = _bracketed_root(lo, tau(k + 1), *args, level, side, False) if glo > 0 else lo
             if hit is not None and (best is None or hit < best[0]):
                 best = (hit, e, side)
     return best
@@ -518,16 +569,12 @@ def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
     for (t0, t1, pieces, c) in segments:
         mode = ex.mode(pieces)
         mode.at_frequency(omega)
-        m = max(8, int(math.ceil((t1 - t0) * mode.fastest / 0.4)) + 1)
-        tau = np.linspace(0.0, t1 - t0, m)
+        m = _grid_size(mode, t1 - t0)
         for e, b in enumerate(ex.breaks):
             if not b.size:
                 continue
             a = np.ascontiguousarray(ex.D[e] @ mode.V[:n])
-            args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, a)
-            _, wd = _deflection_grid(t1 - t0, m, *args)
-            for j in np.nonzero(np.sign(wd[:-1]) != np.sign(wd[1:]))[0]:
-                w = _deflection_at(_bracketed_root(tau[j], tau[j + 1], *args, 0.0, -1.0, True), *args)[0]
+            for w in _rate_zeros(t1 - t0, m, t0, mode.lam, c, mode.P, mode.nu, mode.secular, a)[2:]:
                 best = min(best, float(np.min(np.abs(b - w))) / ex.v_ref[e])
     return best
 
@@ -636,14 +683,8 @@ class ExactResult(response.PeriodicResult):
             mode = self._ex.mode(pieces)
             mode.at_frequency(self.omega)
             a = np.ascontiguousarray(cvec @ mode.V[:n])
-            m = max(8, int(math.ceil((t1 - t0) * mode.fastest / 0.4)) + 1)
-            tau = np.linspace(0.0, t1 - t0, m)
-            args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, a)
-            x, xd = _deflection_grid(t1 - t0, m, *args)
-            vals += [x[0], x[-1]]
-            for j in np.nonzero(np.sign(xd[:-1]) != np.sign(xd[1:]))[0]:
-                s_ = _bracketed_root(tau[j], tau[j + 1], *args, 0.0, -1.0, True)
-                vals.append(_deflection_at(s_, *args)[0])
+            vals += _rate_zeros(t1 - t0, _grid_size(mode, t1 - t0), t0, mode.lam, c, mode.P, mode.nu,
+                                mode.secular, a).tolist()
         return float(min(vals)), float(max(vals))
 
     def time_history(self, n_points: int = 4096) -> pd.DataFrame:

@@ -49,3 +49,22 @@ def test_the_orientation_is_the_sign_of_the_bordered_determinant():
         signs.append(co.orientation(Ju, Jl, t))
     assert len(set(signs)) == 1 and signs[0] != 0
     assert tangents[0] @ tangents[-1] < -0.9
+
+
+def test_the_newton_step_is_lu_factor_and_lu_solve_to_the_bit():
+    import scipy.linalg as sla
+
+    from driveline import _newton
+
+    rng = np.random.default_rng(3)
+    for n in (1, 5, 40, 123):
+        J, r = rng.normal(size=(n, n)), rng.normal(size=n)
+        ref = -sla.lu_solve(sla.lu_factor(J, check_finite=False), r, check_finite=False)
+        assert np.array_equal(_newton._newton_step(J, r), ref)
+        assert np.array_equal(_newton._newton_step(np.asfortranarray(J), r), ref)
+        assert _newton._norm(r) == np.linalg.norm(r)
+    with pytest.raises(np.linalg.LinAlgError):
+        _newton._newton_step(np.array([[1.0, 2.0], [2.0, 4.0]]), np.ones(2))
+    # a singular Jacobian is a status of the solve, not an exception
+    out = _newton.newton(lambda x, jac=True: (np.array([x[0] ** 2 + 1.0]), np.array([[0.0]])), np.zeros(1))
+    assert not out.success and out.status == _newton.SINGULAR

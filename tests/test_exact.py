@@ -118,3 +118,33 @@ def test_saltation_is_the_identity_for_a_continuous_force(drv_exact):
         m = ex.mode(pieces)
         Phi = m.transition(b - a) @ Phi
     np.testing.assert_allclose(Phi, out["monodromy"], rtol=1e-12, atol=1e-12 * np.abs(Phi).max())
+
+
+@pytest.mark.parametrize("m", [8, 9, 57, 1001])
+def test_grid_point_is_linspace_to_the_bit(m):
+    rng = np.random.default_rng(m)
+    for tau_max in [*rng.uniform(1e-6, 1e-1, 20), 5e-324, 0.0, 1.0]:
+        grid = np.linspace(0.0, tau_max, m)
+        assert [exact._grid_point(k, m, tau_max) for k in range(m)] == grid.tolist()
+
+
+def test_rate_zeros_are_the_extremes_of_each_segment(drv_exact):
+    """Every segment's candidates: its two ends and each zero of the rate inside it, against the
+    segment densely sampled (the largest and smallest candidate bracket the samples, and the samples
+    reach them to second order in the sample spacing)."""
+    r = exact.steady_state(drv_exact, 0.825)
+    assert r.success
+    n = drv_exact.ndof
+    comb = np.asarray(drv_exact.elements[0].direction, dtype=float)
+    for t0, t1, pieces, c in r._segments:
+        mode = r._ex.mode(pieces)
+        mode.at_frequency(r.omega)
+        a = np.ascontiguousarray(comb @ mode.V[:n])
+        cand = exact._rate_zeros(t1 - t0, exact._grid_size(mode, t1 - t0), t0, mode.lam, c, mode.P, mode.nu,
+                                 mode.secular, a)
+        tau = np.linspace(0.0, t1 - t0, 20001)
+        w = mode.deflection(c, t0, tau, 0)[0]
+        span = np.ptp(w) or 1.0
+        assert cand.min() <= w.min() + 1e-12 * span and cand.max() >= w.max() - 1e-12 * span
+        assert cand.min() >= w.min() - 1e-4 * span and cand.max() <= w.max() + 1e-4 * span
+        assert cand[0] == pytest.approx(w[0], rel=1e-12, abs=1e-15) and cand[1] == pytest.approx(w[-1], rel=1e-9)
