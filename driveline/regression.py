@@ -55,18 +55,22 @@ def curve_distance(pts: np.ndarray, poly: np.ndarray) -> np.ndarray:
     a, ab = poly[:-1], np.diff(poly, axis=0)
     L = np.sqrt(np.einsum("ij,ij->i", ab, ab))
     seg = np.flatnonzero(L > 0)
-    if seg.size == 0:
+    # a point on a vertex is at distance 0: only the others need the segments (a regenerated table
+    # equal to the reference needs none)
+    off = np.flatnonzero(out > 0)
+    if seg.size == 0 or off.size == 0:
         return out
+    q, r = pts[off], out[off]
     group = np.floor(np.log(L[seg] / L[seg].min()) / np.log(4.0)).astype(int)
     for g in np.unique(group):
         members = seg[group == g]
-        near = cKDTree(a[members] + 0.5 * ab[members]).query_ball_point(pts, out + 0.5 * L[members].max())
-        counts = np.fromiter(map(len, near), int, len(pts))
-        i = np.repeat(np.arange(len(pts)), counts)
+        near = cKDTree(a[members] + 0.5 * ab[members]).query_ball_point(q, r + 0.5 * L[members].max())
+        counts = np.fromiter(map(len, near), int, len(q))
+        i = np.repeat(np.arange(len(q)), counts)
         k = members[np.fromiter((j for idx in near for j in idx), int, int(counts.sum()))]
-        ap = pts[i] - a[k]
+        ap = q[i] - a[k]
         t = np.clip(np.einsum("ij,ij->i", ap, ab[k]) / (L[k] * L[k]), 0.0, 1.0)
-        np.minimum.at(out, i, np.sqrt(((ap - t[:, None] * ab[k]) ** 2).sum(-1)))
+        np.minimum.at(out, off[i], np.sqrt(((ap - t[:, None] * ab[k]) ** 2).sum(-1)))
     return out
 
 

@@ -62,7 +62,8 @@ def test_curve_distance_is_the_brute_force_distance_to_every_segment():
     # a random walk with steps over four decades, a zero-length segment and one long jump
     steps = rng.normal(size=(400, 2)) * 10.0 ** rng.uniform(-3, 1, (400, 1))
     poly = np.cumsum(np.vstack([steps[:200], [[0.0, 0.0]], [[300.0, -50.0]], steps[200:]]), axis=0)
-    pts = np.vstack([rng.normal(size=(300, 2)) * 30, poly[::7] + 1e-3])
+    # points off the polyline, next to it, and on its vertices (at distance 0 without a segment search)
+    pts = np.vstack([rng.normal(size=(300, 2)) * 30, poly[::7] + 1e-3, poly[3::11]])
     a, ab = poly[:-1], np.diff(poly, axis=0)
     L2 = np.where((ab ** 2).sum(1) > 0, (ab ** 2).sum(1), 1.0)
     ap = pts[:, None] - a[None]
@@ -70,3 +71,4 @@ def test_curve_distance_is_the_brute_force_distance_to_every_segment():
     brute = np.sqrt(((ap - t[..., None] * ab) ** 2).sum(-1)).min(1)
     assert np.allclose(curve_distance(pts, poly), brute, rtol=1e-12, atol=1e-12)
     assert np.allclose(curve_distance(pts, poly[:1]), np.linalg.norm(pts - poly[0], axis=1))
+    assert np.all(curve_distance(poly[3::11], poly) == 0.0)
