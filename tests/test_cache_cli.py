@@ -175,8 +175,10 @@ def test_a_run_with_other_parameters_writes_beside_the_reference(tmp_path, monke
     from driveline.paths import DATA_DIR
 
     monkeypatch.setattr(cli, "RUNS", tmp_path / "runs")
+    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path / "cache"))   # not the checkout's cache
     before = _tree_digest(DATA_DIR / "results")
     assert cli.main(["run", "fig03", "-p", "num=101", "-p", "half_width=0.004"]) == 0
+    assert (tmp_path / "cache" / "computed.log").read_text().startswith("fig03_unit_steps-")
     out = tmp_path / "runs" / "fig03_half_width=0.004_num=101"
     curves = pd.read_csv(out / "fig03_curves.csv")
     assert len(curves) == 101 and abs(curves.iloc[:, 0].abs().max() - 0.004) < 1e-12
