@@ -89,3 +89,41 @@ def check_chapter(c: Chapter, drawing: str, folder: Path = RESULTS) -> list[str]
 def test_every_drawing_passes_the_figure_check(chapter, drawing):
     problems = check_chapter(chapter, drawing)
     assert not problems, "\n".join(problems)
+
+
+
+#: the unsmoothed chapter's times [s] in the build whose cost panel failed the check (a decade's label at
+#: the top of the log axis touched the panel's title): (model, N, seconds); the exact branch has no N
+UNSMOOTHED_TIMES = [("unsmoothed", 6, 5.81), ("unsmoothed", 8, 5.98), ("unsmoothed", 10, 8.01),
+                    ("unsmoothed", 12, 9.17), ("unsmoothed", 16, 15.3), ("unsmoothed", 24, 59.8),
+                    ("Model III", 8, 1.30), ("Model III", 10, 2.53), ("Model III", 12, 4.75), ("exact", None, 85.8)]
+
+
+def _with_times(name: str, study: Study, factor: float) -> Study:
+    """The committed study with measured times: the unsmoothed chapter's of that build, or the effect
+    chapter's committed cost table, each scaled by ``factor`` (another machine)."""
+    if name == "unsmoothed":
+        study.frames["timing"] = pd.DataFrame([{"model": m, "harmonics": N, "seconds": t * factor}
+                                               for m, N, t in UNSMOOTHED_TIMES])
+    else:
+        cost = study.frames["cost"].copy()
+        cost["seconds"] = cost["seconds"] * factor
+        study.frames["cost"] = cost
+    return study
+
+
+@pytest.mark.parametrize("factor", [0.3, 1.0, 1.17, 11.7])
+@pytest.mark.parametrize(("name", "drawing"), [("unsmoothed", "unsmoothed.hbm_without_smoothing"),
+                                               ("effect", "effect.smoothing_effect")],
+                         ids=["unsmoothed", "effect"])
+def test_a_drawing_of_measured_times_passes_the_check_whatever_the_machine(name, drawing, factor):
+    """The times are this build's machine's, and they move the axes' ticks: the drawings that plot them
+    must pass the check with another machine's (the times scaled)."""
+    c = next(ch for ch in REGISTRY if ch.name == name)
+    assert drawing in c.drawings
+    fig = plotting.drawing(drawing)(_with_times(name, committed_study(c), factor))
+    try:
+        problems = figure_problems(fig)
+    finally:
+        plt.close(fig)
+    assert not problems, "\n".join(problems)

@@ -64,7 +64,7 @@ def hbm_without_smoothing(study: Study) -> Figure:
     c.axhline(len(study.frames["exact_folds"]), color="0.4", lw=2, alpha=0.6, label="exact branch")
     c.set_xlabel("number of harmonics N")
     c.set_ylabel("folds over [0.5, 1.5]")
-    c.set_title("(c) folds of the branch", fontsize=9)
+    c.set_title("(c) folds of the branch", fontsize=9, pad=12)   # level with (d)
     _below(c)
     tm = study.frames.get("timing")
     if tm is not None and len(tm):
@@ -78,7 +78,9 @@ def hbm_without_smoothing(study: Study) -> Figure:
         _below(d)
     d.set_xlabel("number of harmonics N")
     d.set_ylabel("wall time of the sweep [s]")
-    d.set_title("(d) cost (this build's machine)", fontsize=9)
+    # the times are this machine's: a decade's label can sit at the top of the axis, so the title keeps
+    # clear of it whatever they are
+    d.set_title("(d) cost (this build's machine)", fontsize=9, pad=12)
     _n_ticks(b, acc["harmonics"])
     for ax in (c, d):
         _n_ticks(ax, summ["harmonics"])
