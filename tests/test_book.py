@@ -8,7 +8,6 @@ so the notebooks' results can be compared with the committed
 import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -23,7 +22,6 @@ from driveline.studies import REGISTRY
 pytestmark = pytest.mark.book
 
 BOOK = REPO_ROOT / "book"
-JB = [str(Path(sys.executable).with_name("jupyter-book"))]
 
 
 def _toc_files() -> list[str]:
@@ -34,20 +32,14 @@ def _toc_files() -> list[str]:
     return files
 
 
-def _build(src: Path, out: Path, results: Path, compute: bool = True) -> subprocess.CompletedProcess:
+def _build(src: Path, out: Path, results: Path) -> subprocess.CompletedProcess:
     # results to a folder of their own; the studies' cache in a new, empty folder, so that
     # every result is computed from scratch once and shared by the chapters that use it. As
     # `make book` does, the studies are computed beside the build (python -m driveline compute,
     # several at once), whose notebooks read them back, wait for them, or compute them first
     env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results), DRIVELINE_CACHE="1",
                DRIVELINE_CACHE_DIR=str(results.parent / "cache"))
-    if compute:
-        return build_book(src, out, env, capture=True, timeout=1800)
-    return subprocess.run(
-        [*JB, "build", str(src), "--all", "--path-output", str(out), "--warningiserror", "--nitpick",
-         "--keep-going"],
-        capture_output=True, text=True, env=env, timeout=1800,
-    )
+    return build_book(src, out, env, capture=True, timeout=1800)
 
 
 @pytest.fixture(scope="module")
