@@ -299,3 +299,23 @@ def test_stability_changes_are_located_at_the_crossing_and_classified():
     assert len(ch) == len(folds) == 2 and (ch["kind"] == "fold").all()
     np.testing.assert_allclose(sorted(ch["omega_bar"]), sorted(folds["omega_bar"]), atol=1e-6)
     assert list(ch["unstable_after"]) == [1, 0] and (np.abs(ch["multiplier_abs"] - 1) < 1e-3).all()
+
+
+@pytest.mark.parametrize("aft, n_time", [("sampled", 4096), ("exact", 64)])
+def test_a_pickled_discretisation_is_rebuilt_to_the_bit_and_stays_small(p, aft, n_time):
+    # pickled as its arguments (not its megabytes of operators), rebuilt by __init__: the same arrays
+    import pickle
+
+    system = dl.Driveline(p) if aft == "sampled" else dl.Driveline(p, dl.ExactBacklash)
+    hb = hbm.HarmonicBalance(system, 12, n_time=n_time, aft=aft)
+    z = hb.linear_guess(0.8)
+    R, J, dw, _ = hb.residual(z, 0.8)          # fills the cached AFT matrices
+    blob = pickle.dumps(hb)
+    assert len(blob) < 20_000, len(blob)
+    back = pickle.loads(blob)
+    assert type(back) is type(hb) and back.aft == aft and (back.N, back.nu, back.n_time) == (12, 1, n_time)
+    for name, a in vars(hb).items():
+        if isinstance(a, np.ndarray):
+            assert np.array_equal(getattr(back, name), a), name
+    R2, J2, dw2, _ = back.residual(z, 0.8)
+    assert np.array_equal(R2, R) and np.array_equal(J2, J) and np.array_equal(dw2, dw)

@@ -151,3 +151,38 @@ def test_the_real_stops_measurements_agree_with_each_other(model_i_n8):
     assert r["cond_baseline_points"] >= 5 and np.isfinite(r["cond_ratio"])
     # the HBM branch's own crossings change inside the failing step (a contact born inside the period)
     assert r["crossings_failed_sheet"] != r["crossings_last"] and r["hbm_grazing_between"]
+
+
+def _same(a, b):
+    """Two rows equal value for value (NaN equal to NaN), timings apart."""
+    assert a.keys() == b.keys()
+    for k in a:
+        if k == "seconds":
+            continue
+        x, y = a[k], b[k]
+        same = x == y or (isinstance(x, float) and isinstance(y, float) and np.isnan(x) and np.isnan(y))
+        assert same, (k, x, y)
+
+
+def test_the_stop_tests_from_the_maps_cell_are_the_stop_tests_of_their_own_run(p, model_i_n8, tmp_path,
+                                                                               monkeypatch):
+    # the why chapter starts its stop tests from the map's cell (shared through the results cache,
+    # pickled there): the same row, number for number, as running the procedure again
+    import pickle
+
+    from driveline.cache import JOURNAL
+    from driveline.studies.feasibility_study import procedure_cell
+
+    monkeypatch.setenv("DRIVELINE_CACHE", "1")
+    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path))
+    cell = procedure_cell(p, "I", 8, BASE)
+    assert procedure_cell(p, "I", 8, BASE)["seconds"] == cell["seconds"]   # read back, not computed again
+    assert (tmp_path / JOURNAL).read_text().count("procedure_cell-") == 1
+    assert not cell["accomplished"] and cell["stop"].omega_bar == pytest.approx(0.855)
+    cell = pickle.loads(pickle.dumps(cell))
+    r = stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell=cell)
+    _same(r, model_i_n8[0])
+    with pytest.raises(ValueError, match="return_runs=True returns the procedure's sweep"):
+        stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell=cell, return_runs=True)
+    # an accomplished cell has no stop to test
+    assert stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell={**cell, "accomplished": True}) is None

@@ -223,6 +223,13 @@ class HarmonicBalance:
         self._CI = np.kron(C, eye)
         self._MD = np.kron(M, self.D)
 
+    def __reduce__(self) -> tuple[type, tuple[Any, ...]]:
+        """Pickled as its arguments and rebuilt by ``__init__`` (the same arithmetic, so the same arrays
+        to the bit): a result or a sweep that carries the discretisation stays small in the results cache
+        and between processes (its operators and AFT matrices are derived, up to megabytes at large
+        ``n_time``)."""
+        return type(self), (self.system, self.N, self.nu, self.n_time, self.aft)
+
     # -- the alternating frequency-time transforms ------------------------------------
     @functools.cached_property
     def E(self) -> NDArray[np.float64]:

@@ -20,6 +20,7 @@ from ..smoothing import BACKLASH_MODELS, ModelIII
 from ._base import Study, branch_gap, branch_values, paper_params, sweep_frame
 
 __all__ = ["MODELS", "RANGE", "Procedure", "BASE", "PROCEDURES", "TABLE4_PROCEDURES", "VARIANTS",
+           "procedure_cell", "sweep_end",
            "feasibility", "paper_table3", "paper_table4", "table4_params", "table3_pattern", "pattern_table",
            "procedure_map", "eps2_bisection", "min_eps2_table", "threshold_mechanism", "threshold_claims",
            "table4_display", "table4_findings", "table3_findings",
@@ -234,11 +235,49 @@ def _variant(params: DrivelineParams, variant: str, harmonics: int) -> Driveline
     return Driveline(params, MODELS[variant])
 
 
+@cached
+def procedure_cell(params: DrivelineParams, variant: str, harmonics: int, proc: Procedure) -> dict[str, Any]:
+    """One cell of the procedure map: the verdict of ``proc`` on a model variant at N, with where its
+    sweep ended, computed once per build and shared through the results cache.
+
+    The map (:func:`procedure_map`, behind Table 3) and the stop tests of the why chapter
+    (:func:`~driveline.studies.stops.stop_mechanisms`) both need it: the stop tests start from the
+    sweep's last converged point.
+
+    Parameters
+    ----------
+    params : DrivelineParams
+        The driveline's parameters.
+    variant : str
+        A model variant of :data:`VARIANTS`.
+    harmonics : int
+        The number of harmonics N.
+    proc : Procedure
+        The sweep procedure.
+
+    Returns
+    -------
+    dict
+        :meth:`Procedure.verdict` without the sweep, and ``last`` (its last converged point, an
+        :class:`~driveline.hbm.HBMResult`, or None) and ``stop`` (its first failure that was not
+        recovered, a :class:`~driveline.response.Failure`, or None).
+    """
+    v = proc.verdict(_variant(params, variant, harmonics), harmonics)
+    v["last"], v["stop"] = sweep_end(v.pop("sweep"))
+    return v
+
+
+def sweep_end(sw: hbm.HBMSweep) -> tuple[hbm.HBMResult | None, Any]:
+    """Where a procedure's sweep ended: its last converged point and its first failure that was not
+    recovered (the stop), each None when there is none."""
+    unrecovered = [f for f in sw.failures if not f.recovered]
+    return (sw.points[-1] if sw.points else None), (unrecovered[0] if unrecovered else None)
+
+
 def _map_task(params: DrivelineParams, variant: str, harmonics: int, proc: Procedure) -> dict[str, Any]:
     """One cell of the procedure map (module level, so that workers can run it)."""
     system = _variant(params, variant, harmonics)
-    v = proc.verdict(system, harmonics)
-    v.pop("sweep")
+    v = {k: x for k, x in procedure_cell(params, variant, harmonics, proc).items() if k not in ("last", "stop")}
     m = system.backlash
     return {"family": proc.family, "procedure": proc.label, "method": proc.method, "model": variant,
             "harmonics": harmonics, "sigma_per_m": params.sigma_g if m.key in ("I", "II") else np.nan,

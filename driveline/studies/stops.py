@@ -54,7 +54,7 @@ from ..cache import cached
 from ..paper import Driveline
 from ..params import DrivelineParams
 from ._base import paper_params
-from .feasibility_study import MODELS, PROCEDURES, Procedure
+from .feasibility_study import MODELS, PROCEDURES, Procedure, procedure_cell, sweep_end
 from .unsmoothed import exact_branch
 
 __all__ = ["NATURAL", "MECHANISMS", "REMEDIES", "stop_tests", "attribute", "stop_mechanisms", "summary"]
@@ -167,7 +167,8 @@ def _nearest(values: np.ndarray, w: float) -> int | None:
 
 def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_grazing: pd.DataFrame | None = None,
                exact_folds: pd.DataFrame | None = None, window: float = 0.05, refinements: tuple[int, ...] = (2, 4),
-               iteration_factor: int = 5, iterations: int = 200, sample_factor: int = 4, return_runs: bool = False
+               iteration_factor: int = 5, iterations: int = 200, sample_factor: int = 4, return_runs: bool = False,
+               cell: Mapping[str, Any] | None = None
                ) -> dict[str, Any] | tuple[dict[str, Any], dict[str, Any]] | None:
     """The separating tests of one stop of natural stepping (see the module docstring), with its attribution.
 
@@ -200,6 +201,11 @@ def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_gr
         continued sheet's solution at the failing omega_bar, or None), and one
         natural run per remedy (``"step_over_2"``, ..., ``"iterations"`` (the
         larger limit), ``"samples"``)``}``.
+    cell : mapping, optional
+        The procedure's verdict on this system, as
+        :func:`~driveline.studies.feasibility_study.procedure_cell` gives it (``accomplished``,
+        ``last``, ``stop``), when it is at hand: the procedure is then not run again. Not with
+        ``return_runs``, which returns the procedure's sweep.
 
     Returns
     -------
@@ -221,16 +227,17 @@ def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_gr
     if not refinements or any(isinstance(k, bool) or not isinstance(k, int) or k < 2 for k in refinements):
         raise ValueError(f"refinements must be a tuple of integers >= 2, got {refinements!r}")
     N = harmonics
-    v = proc.verdict(system, N)
-    if v["accomplished"]:
+    runs: dict[str, Any] = {}
+    if cell is None:
+        v = proc.verdict(system, N)
+        runs["sweep"] = v["sweep"]
+        cell = {"accomplished": v["accomplished"], **dict(zip(("last", "stop"), sweep_end(v["sweep"])))}
+    elif return_runs:
+        raise ValueError("return_runs=True returns the procedure's sweep, which a cell does not hold: "
+                         "pass cell=None")
+    if cell["accomplished"] or cell["stop"] is None or cell["last"] is None:
         return None
-    sw = v["sweep"]
-    runs: dict[str, Any] = {"sweep": sw}
-    unrecovered = [f for f in sw.failures if not f.recovered]
-    if not unrecovered or not sw.points:
-        return None
-    fail = unrecovered[0]
-    last = sw.points[-1]
+    fail, last = cell["stop"], cell["last"]
     w0, w1 = last.omega_bar, float(fail.omega_bar)
     h = w1 - w0
     w_end = w1 + h
@@ -453,8 +460,10 @@ def attribute(row: Mapping[str, Any], refinements: tuple[int, ...] = (2, 4),
 
 def _stop_task(params: DrivelineParams, variant: str, harmonics: int, proc: Procedure,
                exact_grazing: pd.DataFrame | None, exact_folds: pd.DataFrame | None) -> dict[str, Any] | None:
-    """The tests of one cell of the map (module level, so that workers can run it)."""
-    return stop_tests(Driveline(params, MODELS[variant]), harmonics, proc, exact_grazing, exact_folds)
+    """The tests of one cell of the map (module level, so that workers can run it), from the map's own
+    run of the procedure (shared through the results cache with Table 3's map)."""
+    return stop_tests(Driveline(params, MODELS[variant]), harmonics, proc, exact_grazing, exact_folds,
+                      cell=procedure_cell(params, variant, harmonics, proc))
 
 
 @cached
