@@ -265,8 +265,29 @@ def test_the_profile_times_each_chapter_and_counts_its_solver_calls():
         dl.hbm.solve(dl.Driveline(dl.DrivelineParams.paper()), 1.0, 4)
     assert calls == {"hbm.solve": 1}
     assert dl.hbm.solve is original
+    assert {"repeated", "repeated_s"} <= set(table.columns) and table.iloc[-1]["repeated"] == row["repeated"]
     with pytest.raises(ValueError, match="chapters must be chapter names"):
         profile(["fig99"])
+
+
+def test_the_profile_counts_a_call_with_the_same_argument_values_as_repeated_work():
+    import driveline as dl
+    from driveline.profile import counting
+
+    seen: set[str] = set()
+    with counting(seen) as calls:
+        for w in (1.0, 1.1, 1.0):   # the third solves what the first did: same system, same values
+            dl.hbm.solve(dl.Driveline(dl.DrivelineParams.paper()), w, 4)
+    assert calls["hbm.solve"] == 3 and calls["repeated"] == 1 and calls["repeated_s"] > 0
+    with counting(seen) as later:   # across blocks sharing `seen` (one profile run, chapter after chapter)
+        dl.hbm.solve(dl.Driveline(dl.DrivelineParams.paper()), 1.1, 4)
+        dl.hbm.solve(dl.Driveline(dl.DrivelineParams.paper()), 1.1, 6)
+    assert later["repeated"] == 1 and later["hbm.solve"] == 2
+    # a callback cannot be compared: a call with one has no key, so it is never counted as a repeat
+    from driveline.profile import _call_key
+
+    assert _call_key("hbm.sweep", (), {"progress": lambda w: None}) is None
+    assert _call_key("hbm.solve", (1.0,), {}) == _call_key("hbm.solve", (1.0,), {}) != _call_key("hbm.solve", (1.1,), {})
 
 
 def test_compute_stores_the_studies_the_notebooks_then_read(tmp_path, monkeypatch, capsys):

@@ -268,8 +268,20 @@ def procedure_cell(params: DrivelineParams, variant: str, harmonics: int, proc: 
 
 
 def sweep_end(sw: hbm.HBMSweep) -> tuple[hbm.HBMResult | None, Any]:
-    """Where a procedure's sweep ended: its last converged point and its first failure that was not
-    recovered (the stop), each None when there is none."""
+    """Where a procedure's sweep ended.
+
+    Parameters
+    ----------
+    sw : HBMSweep
+        A procedure's sweep (:meth:`Procedure.sweep`).
+
+    Returns
+    -------
+    tuple
+        Its last converged point (an :class:`~driveline.hbm.HBMResult`) and its first failure
+        that was not recovered (the stop, a :class:`~driveline.response.Failure`), each None
+        when there is none.
+    """
     unrecovered = [f for f in sw.failures if not f.recovered]
     return (sw.points[-1] if sw.points else None), (unrecovered[0] if unrecovered else None)
 
