@@ -7,17 +7,22 @@ columns), whose points move when a continuation step changes, are compared as
 curves: every new point (omega_bar, column) must lie within ``curve_tol`` of
 the reference polyline, and every reference point within 5 ``curve_tol`` of
 the new one, distances measured after scaling both axes by the reference's
-range (the arc-length nearest distance).
+range (the arc-length nearest distance). Each chapter's settings
+(``*_settings.json``: what its study computed with) are compared value for
+value, numbers within ``rtol``.
 """
 
 from __future__ import annotations
 
+import json
+import math
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
-__all__ = ["compare_frames", "compare_curves", "compare_cost", "compare_dirs", "curve_distance", "COST_FACTOR"]
+__all__ = ["compare_frames", "compare_curves", "compare_cost", "compare_settings", "compare_dirs", "curve_distance",
+           "COST_FACTOR"]
 
 #: how far a measured time may be from the committed one (either way) in a ``*_cost.csv`` table
 COST_FACTOR = 10.0
@@ -196,8 +201,47 @@ def compare_cost(new: pd.DataFrame, ref: pd.DataFrame, factor: float = COST_FACT
     return problems
 
 
+def compare_settings(new: object, ref: object, rtol: float = 1e-9, where: str = "") -> list[str]:
+    """Differences between two chapters' settings (parsed JSON), as readable lines (empty: equal).
+
+    Parameters
+    ----------
+    new, ref : object
+        Regenerated and reference settings: dicts, lists, numbers, strings, booleans, None.
+    rtol : float
+        Relative tolerance for numbers (NaN equals NaN); everything else must be equal.
+    where : str
+        The path of ``new`` in the settings, for the messages.
+
+    Returns
+    -------
+    list[str]
+        One line per difference: the key path, the new value and the reference's.
+    """
+    at = where or "the settings"
+    if isinstance(ref, dict) and isinstance(new, dict):
+        out = [f"{at}: key {k!r} missing" for k in ref if k not in new]
+        out += [f"{at}: key {k!r} not in the reference" for k in new if k not in ref]
+        for k in ref:
+            if k in new:
+                out += compare_settings(new[k], ref[k], rtol, f"{where}.{k}" if where else str(k))
+        return out
+    if isinstance(ref, list) and isinstance(new, list):
+        if len(new) != len(ref):
+            return [f"{at}: {len(new)} entries vs {len(ref)} in the reference"]
+        return [d for i, (a, b) in enumerate(zip(new, ref)) for d in compare_settings(a, b, rtol, f"{where}[{i}]")]
+    numbers = (int, float)
+    if (isinstance(ref, numbers) and isinstance(new, numbers) and not isinstance(ref, bool)
+            and not isinstance(new, bool)):
+        if (math.isnan(ref) and math.isnan(new)) or math.isclose(new, ref, rel_tol=rtol, abs_tol=0.0):
+            return []
+    elif type(new) is type(ref) and new == ref:
+        return []
+    return [f"{at}: {new!r} vs {ref!r} in the reference"]
+
+
 def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict[str, list[str]]:
-    """Compare every CSV of ``ref_dir`` with its namesake in ``new_dir``.
+    """Compare every CSV and every ``*_settings.json`` of ``ref_dir`` with its namesake in ``new_dir``.
 
     Parameters
     ----------
@@ -231,6 +275,17 @@ def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict
             diff = compare_curves(a, b, tol.get("curve_tol", 1e-2))
         else:
             diff = compare_frames(a, b, **{k: v for k, v in tol.items() if k != "curve_tol"})
+        if diff:
+            out[name] = diff
+    new_set = {p.name for p in new_dir.glob("*_settings.json")}
+    ref_set = {p.name for p in ref_dir.glob("*_settings.json")}
+    for name in sorted(ref_set - new_set):
+        out[name] = ["not regenerated (missing from the new results)"]
+    for name in sorted(new_set - ref_set):
+        out[name] = ["regenerated but not in the committed reference"]
+    for name in sorted(new_set & ref_set):
+        diff = compare_settings(json.loads((new_dir / name).read_text()), json.loads((ref_dir / name).read_text()),
+                                tol.get("rtol", 1e-9))
         if diff:
             out[name] = diff
     return out

@@ -6,7 +6,7 @@ import numpy as np
 import pandas as pd
 
 from driveline import REPO_ROOT
-from driveline.regression import compare_curves, compare_dirs, compare_frames
+from driveline.regression import compare_curves, compare_dirs, compare_frames, compare_settings
 
 
 def test_regression_check_detects_a_perturbed_and_a_missing_file(tmp_path):
@@ -22,6 +22,29 @@ def test_regression_check_detects_a_perturbed_and_a_missing_file(tmp_path):
     assert set(diffs) == {"fig04_eps1.csv", "fig03_curves.csv"}
     assert "eps1_m" in diffs["fig04_eps1.csv"][0]
     assert compare_frames(df[["n"]], df) != []
+
+
+def test_the_regression_check_compares_each_chapters_settings(tmp_path):
+    import json
+
+    ref = REPO_ROOT / "data" / "results"
+    new = tmp_path / "new"
+    shutil.copytree(ref, new)
+    st = json.loads((new / "table3_settings.json").read_text())
+    st["harmonics"] = st["harmonics"][:-1]                     # a study computed with other settings
+    (new / "table3_settings.json").write_text(json.dumps(st))
+    (new / "fig03_settings.json").unlink()
+    diffs = compare_dirs(new, ref)
+    assert set(diffs) == {"table3_settings.json", "fig03_settings.json"}
+    assert diffs["table3_settings.json"] == [f"harmonics: {len(st['harmonics'])} entries vs "
+                                             f"{len(st['harmonics']) + 1} in the reference"]
+    assert diffs["fig03_settings.json"] == ["not regenerated (missing from the new results)"]
+    # the rules: numbers within rtol (NaN equal to NaN), the rest exactly, every key on both sides
+    ref_s = {"a": 1.0, "b": [1, "x", True, None], "c": {"d": float("nan")}}
+    assert compare_settings({"a": 1.0 + 1e-12, "b": [1, "x", True, None], "c": {"d": float("nan")}}, ref_s) == []
+    assert compare_settings({"a": 1.001, "b": [1, "y", 1, None], "c": {}, "e": 0}, ref_s) == [
+        "the settings: key 'e' not in the reference", "a: 1.001 vs 1.0 in the reference",
+        "b[1]: 'y' vs 'x' in the reference", "b[2]: 1 vs True in the reference", "c: key 'd' missing"]
 
 
 def test_sweep_regression_is_by_curve_distance(tmp_path):

@@ -431,8 +431,7 @@ def smoothing_effect(params: DrivelineParams | None = None, settings: tuple = SE
     cost = machine_cost(timing)
     return Study("effect", {"accuracy": tab.drop(columns=["seconds", "seconds_vs_exact"]), "profiles": profiles,
                             "truncation": trunc, "timing": timing, "cost": cost},
-                 claims_frame(rows_v), {"settings": [list(s) for s in settings], "harmonics": list(harmonics),
-                                        "seconds_exact": t_exact})
+                 claims_frame(rows_v), {"settings": [list(s) for s in settings], "harmonics": list(harmonics)})
 
 
 #: the columns of the effect chapter's display tables, in order
