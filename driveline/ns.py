@@ -20,9 +20,11 @@ section), scaled per coordinate, below ``rtol``:
     Newton's method on the Poincare map, with the exact derivative of the
     discrete map (the tangent of the Runge-Kutta steps); the orbit found is
     accepted only if its Floquet multipliers show it stable (an attractor,
-    the state plain integration would reach) and only after one more plain
-    period meets the criterion. Otherwise the solver falls back to
-    ``"periods"``. This reaches the same steady state in a few periods'
+    the state plain integration would reach), and the period that meets the
+    criterion is the one returned (its states are recorded during the
+    tangent's integration: the same to the bit as a plain period from the
+    same state, so it is not integrated again). Otherwise the solver falls
+    back to ``"periods"``. This reaches the same steady state in a few periods'
     work instead of hundreds (the 11.7 Hz mode is damped at 1.2 %).
 """
 
@@ -586,13 +588,15 @@ def steady_state(
 
     if method == "shooting":
         for _ in range(max_shooting):
-            yT, _, Phi = prep.run(y, 0.0, h, N, omega, tangent=True)
+            # the states are recorded as well: the period that converges is the returned one
+            yT, Yp, Phi = prep.run(y, 0.0, h, N, omega, record=True, tangent=True)
             periods += nu
             njev += 1
             if not np.all(np.isfinite(yT)):
                 break
             r = yT - y
-            if _scaled_norm(r, prep, omega) <= rtol:
+            res_p = _scaled_norm(r, prep, omega)
+            if res_p <= rtol:
                 mult = np.linalg.eigvals(Phi)
                 break
             try:
@@ -602,13 +606,17 @@ def steady_state(
             y = y + dy
             shooting += 1
         if mult is not None and _stability.stable_multipliers(mult):
+            # the converged period is its own verification: a plain period from the same state gives the
+            # same states to the bit (the kernel's state arithmetic does not depend on the tangent), so it
+            # is not integrated again
             used = "shooting"
+            return result(Yp[:, :N], True, Status.CONVERGED,
+                          f"{RESULT_STATUS[Status.CONVERGED]} ({used}, {periods} periods)", res_p, mult)
         else:
             # not an attractor, or no convergence: plain periods from the start state
             y, mult = y_start.copy(), None
     # plain periods until the criterion holds on two consecutive periods (the
-    # transient of a lightly damped mode can pass through a small change once);
-    # after shooting this is the verification, normally one or two periods
+    # transient of a lightly damped mode can pass through a small change once)
     below = 0
     res = math.inf
     Y = None
@@ -622,13 +630,11 @@ def steady_state(
         res = _scaled_norm(yT - y, prep, omega)
         y = yT
         below = below + 1 if res <= rtol else 0
-        if below >= 2 or (used == "shooting" and below >= 1):
+        if below >= 2:
             break
     if res <= rtol:
         return result(Y[:, :N], True, Status.CONVERGED,
                       f"{RESULT_STATUS[Status.CONVERGED]} ({used}, {periods} periods)", res, mult)
-    if used == "shooting":
-        used = "shooting, then periods"
     return result(Y[:, :N], False, Status.MAX_PERIODS,
                   f"{RESULT_STATUS[Status.MAX_PERIODS]} = {max_periods}: the state still changes by {res:.2g} "
                   f"(scaled) over a period, tolerance {rtol:g}", res, mult)

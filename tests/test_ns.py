@@ -85,6 +85,27 @@ def test_shooting_and_plain_periods_reach_the_same_state(drv):
     assert a.stable
 
 
+@pytest.mark.parametrize("model", ["III", "I", "exact"])
+def test_the_tangents_run_records_the_states_of_a_plain_run_to_the_bit(p, model):
+    # what lets the shooting return its converged period instead of integrating it once more
+    system = {"III": dl.Driveline(p), "I": dl.Driveline(p, dl.ModelI), "exact": dl.Driveline(p, dl.ExactBacklash)}[model]
+    prep = ns._Prepared(system)
+    w = 0.95
+    steps = ns.default_steps(system, w)
+    h = 2 * np.pi / (w * system.omega_ref) / steps
+    y0 = dl.linear.initial_state(system, w) * 1.3   # off the orbit: contacts come and go in the period
+    yt, Yt, Phi = prep.run(y0, 0.0, h, steps, w * system.omega_ref, record=True, tangent=True)
+    yp, Yp, none = prep.run(y0, 0.0, h, steps, w * system.omega_ref, record=True)
+    assert none is None and Phi is not None
+    assert np.array_equal(yt, yp) and np.array_equal(Yt, Yp)
+    # and the steady state's period is the plain period from its first state, to the bit
+    r = ns.steady_state(system, w)
+    assert r.success and r.method == "shooting", r.message
+    _, Y, _ = prep.run(r.y[:, 0], 0.0, h, steps, w * system.omega_ref, record=True)
+    assert np.array_equal(Y[:, :steps], r.y)
+    assert r.njev == r.periods and r.nfev == 0   # no plain period integrated
+
+
 def test_sweep_up_down_and_independent_share_the_table(drv):
     w = np.linspace(0.95, 1.05, 3)
     up = ns.sweep(drv, w, direction="up")
