@@ -394,7 +394,8 @@ class NSResult(response.PeriodicResult):
     periods : int
         Excitation periods integrated (each shooting iteration integrates one).
     nfev, njev : int
-        Periods integrated without and with the tangent (the discrete monodromy).
+        Periods integrated (evaluations of the period map), and of them those with the tangent (the
+        discrete monodromy).
     residual : float
         Scaled change of the state over the last period (the Poincare residual).
     steps_per_period : int
@@ -591,6 +592,7 @@ def steady_state(
             # the states are recorded as well: the period that converges is the returned one
             yT, Yp, Phi = prep.run(y, 0.0, h, N, omega, record=True, tangent=True)
             periods += nu
+            nfev += 1
             njev += 1
             if not np.all(np.isfinite(yT)):
                 break
@@ -686,8 +688,10 @@ def periodic_orbit(system: MechanicalSystem, omega_bar: float, y0: NDArray, step
     h = 2 * math.pi / omega / steps
     settings = {"steps_per_period": steps, "rtol": rtol, "max_shooting": max_shooting}
     res, mult, status = math.inf, None, Status.MAX_ITER
+    Yp = None
     for it in range(max_shooting + 1):
-        yT, _, Phi = prep.run(y, 0.0, h, steps, omega, tangent=True)
+        # the states recorded as well: the converged period is the one returned (see steady_state)
+        yT, Yp, Phi = prep.run(y, 0.0, h, steps, omega, record=True, tangent=True)
         if not (np.all(np.isfinite(yT)) and np.all(np.isfinite(Phi))):
             status = Status.NON_FINITE
             break
@@ -699,12 +703,11 @@ def periodic_orbit(system: MechanicalSystem, omega_bar: float, y0: NDArray, step
             break
         # least squares: a singular shooting matrix (a multiplier at +1) stalls, it does not raise
         y = y + np.linalg.lstsq(Phi - np.eye(2 * prep.n), -(yT - y), rcond=None)[0]
-    Y = prep.run(y, 0.0, h, steps, omega, record=True)[1][:, :steps] if status == Status.CONVERGED else \
-        np.empty((2 * prep.n, 0))
+    Y = Yp[:, :steps] if status == Status.CONVERGED else np.empty((2 * prep.n, 0))
     msg = RESULT_STATUS[status] + (f" after {it} iterations; scaled residual {res:.2g}, tolerance {rtol:g}"
                                    if status != Status.NON_FINITE else "")
     return NSResult(system, h * np.arange(Y.shape[1]), Y, w, status == Status.CONVERGED, status, msg, it,
-                    it + 1, res, steps, 1, "shooting (any stability)", mult, None, 0, it + 1,
+                    it + 1, res, steps, 1, "shooting (any stability)", mult, None, it + 1, it + 1,
                     time.perf_counter() - t_start, settings)
 
 

@@ -103,7 +103,13 @@ def test_the_tangents_run_records_the_states_of_a_plain_run_to_the_bit(p, model)
     assert r.success and r.method == "shooting", r.message
     _, Y, _ = prep.run(r.y[:, 0], 0.0, h, steps, w * system.omega_ref, record=True)
     assert np.array_equal(Y[:, :steps], r.y)
-    assert r.njev == r.periods and r.nfev == 0   # no plain period integrated
+    assert r.nfev == r.njev == r.periods   # every period integrated with the tangent, none plain
+    # periodic_orbit (stable or not) returns its converged period the same way
+    y1 = r.y[:, 0] + 1e-3 * r.y[:, 0]
+    o = ns.periodic_orbit(system, w, y1, steps_per_period=steps)
+    assert o.success and o.iterations >= 1 and o.nfev == o.njev == o.iterations + 1, o.message
+    _, Y, _ = prep.run(o.y[:, 0], 0.0, h, steps, w * system.omega_ref, record=True)
+    assert np.array_equal(Y[:, :steps], o.y)
 
 
 def test_sweep_up_down_and_independent_share_the_table(drv):
