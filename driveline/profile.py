@@ -73,17 +73,13 @@ def counting(seen: set[str] | None = None) -> Iterator[Counter]:
     def wrap(name: str, fn: Callable) -> Callable:
         @functools.wraps(fn)
         def counted(*args: Any, **kwargs: Any) -> Any:
-            if depth[0] != 0:
-                depth[0] += 1
-                try:
-                    return fn(*args, **kwargs)
-                finally:
-                    depth[0] -= 1
-            calls[name] += 1
-            key = _call_key(name, args, kwargs)
-            again = key is not None and key in seen
-            if key is not None:
-                seen.add(key)
+            again = False
+            if depth[0] == 0:   # an outermost call: counted, and keyed to find a repeat
+                calls[name] += 1
+                key = _call_key(name, args, kwargs)
+                again = key is not None and key in seen
+                if key is not None:
+                    seen.add(key)
             depth[0] += 1
             t0 = time.perf_counter()
             try:

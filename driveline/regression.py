@@ -259,33 +259,30 @@ def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict
         or differs; empty when everything regenerated to the reference.
     """
     new_dir, ref_dir = Path(new_dir), Path(ref_dir)
-    # timings depend on the machine and its load: reported, never compared
-    new_files = {p.name for p in new_dir.glob("*.csv") if not p.name.endswith("_timing.csv")}
-    ref_files = {p.name for p in ref_dir.glob("*.csv") if not p.name.endswith("_timing.csv")}
+
+    def names(d: Path) -> set[str]:
+        # timings depend on the machine and its load: reported, never compared
+        return ({p.name for p in d.glob("*.csv") if not p.name.endswith("_timing.csv")}
+                | {p.name for p in d.glob("*_settings.json")})
+
+    new_files, ref_files = names(new_dir), names(ref_dir)
     out: dict[str, list[str]] = {}
     for name in sorted(ref_files - new_files):
         out[name] = ["not regenerated (missing from the new results)"]
     for name in sorted(new_files - ref_files):
         out[name] = ["regenerated but not in the committed reference"]
     for name in sorted(new_files & ref_files):
-        a, b = pd.read_csv(new_dir / name), pd.read_csv(ref_dir / name)
-        if name.endswith("_cost.csv"):
-            diff = compare_cost(a, b)
-        elif {"omega_bar", "case"} <= set(b.columns):
-            diff = compare_curves(a, b, tol.get("curve_tol", 1e-2))
+        if name.endswith(".json"):
+            diff = compare_settings(json.loads((new_dir / name).read_text()),
+                                    json.loads((ref_dir / name).read_text()), tol.get("rtol", 1e-9))
         else:
-            diff = compare_frames(a, b, **{k: v for k, v in tol.items() if k != "curve_tol"})
-        if diff:
-            out[name] = diff
-    new_set = {p.name for p in new_dir.glob("*_settings.json")}
-    ref_set = {p.name for p in ref_dir.glob("*_settings.json")}
-    for name in sorted(ref_set - new_set):
-        out[name] = ["not regenerated (missing from the new results)"]
-    for name in sorted(new_set - ref_set):
-        out[name] = ["regenerated but not in the committed reference"]
-    for name in sorted(new_set & ref_set):
-        diff = compare_settings(json.loads((new_dir / name).read_text()), json.loads((ref_dir / name).read_text()),
-                                tol.get("rtol", 1e-9))
+            a, b = pd.read_csv(new_dir / name), pd.read_csv(ref_dir / name)
+            if name.endswith("_cost.csv"):
+                diff = compare_cost(a, b)
+            elif {"omega_bar", "case"} <= set(b.columns):
+                diff = compare_curves(a, b, tol.get("curve_tol", 1e-2))
+            else:
+                diff = compare_frames(a, b, **{k: v for k, v in tol.items() if k != "curve_tol"})
         if diff:
             out[name] = diff
     return out
