@@ -53,15 +53,27 @@ __all__ = ["NSResult", "NSSweep", "steady_state", "periodic_orbit", "sweep", "in
 # the compiled stepping kernel
 # --------------------------------------------------------------------------
 @njit(cache=True)
-def _accel(x, v, t, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, kp, a, dg):
-    """a = M^-1 (f(t) - C v - K x - f_nl(x)); dg[e] = k_e g_e'(w_e) for the tangent."""
-    n = x.size
-    rhs = np.empty(n)
-    for i in range(n):
+def _forcing(t, f0, fc, fs, kh, omega, cs, sn, F):
+    """F = f(t), the excitation at one instant: each harmonic's cosine and sine evaluated once (cs, sn
+    are work arrays), then every coordinate's sum in the order of the harmonics."""
+    for j in range(kh.size):
+        arg = kh[j] * omega * t
+        cs[j] = math.cos(arg)
+        sn[j] = math.sin(arg)
+    for i in range(f0.size):
         s = f0[i]
         for j in range(kh.size):
-            arg = kh[j] * omega * t
-            s += fc[j, i] * math.cos(arg) + fs[j, i] * math.sin(arg)
+            s += fc[j, i] * cs[j] + fs[j, i] * sn[j]
+        F[i] = s
+
+
+@njit(cache=True)
+def _accel(x, v, F, Minv, C, K, Del, kel, kinds, kp, a, dg, rhs):
+    """a = M^-1 (F - C v - K x - f_nl(x)) with F = f(t) from :func:`_forcing`; dg[e] = k_e g_e'(w_e)
+    for the tangent (rhs is a work array)."""
+    n = x.size
+    for i in range(n):
+        s = F[i]
         for j in range(n):
             s -= C[i, j] * v[j] + K[i, j] * x[j]
         rhs[i] = s
@@ -81,29 +93,42 @@ def _accel(x, v, t, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, kp, a, d
 
 
 @njit(cache=True)
-def _tangent_apply(Z, dg, Minv, C, K, Del, out):
-    """out = A Z, A = [[0, I], [-Minv (K + sum_e dg_e d_e d_e^T), -Minv C]]."""
+def _tangent_apply(Z, dg, Minv, C, K, Del, out, tmp, w):
+    """out = A Z, A = [[0, I], [-Minv (K + sum_e dg_e d_e d_e^T), -Minv C]] (tmp, w are work arrays).
+
+    Every entry is summed in the same order as a column-by-column product; the columns are the
+    innermost loop, so that the compiler runs them several at once."""
     n = Minv.shape[0]
-    tmp = np.empty(n)
-    for c in range(Z.shape[1]):
-        for i in range(n):
+    m = Z.shape[1]
+    for i in range(n):
+        for c in range(m):
             out[i, c] = Z[n + i, c]
+    for k in range(n):
+        for c in range(m):
+            tmp[k, c] = 0.0
+        for j in range(n):
+            Kkj = K[k, j]
+            Ckj = C[k, j]
+            for c in range(m):
+                tmp[k, c] += Kkj * Z[j, c] + Ckj * Z[n + j, c]
+    for e in range(dg.size):
+        for c in range(m):
+            w[c] = 0.0
+        for j in range(n):
+            d = Del[e, j]
+            for c in range(m):
+                w[c] += d * Z[j, c]
         for k in range(n):
-            s = 0.0
-            for j in range(n):
-                s += K[k, j] * Z[j, c] + C[k, j] * Z[n + j, c]
-            tmp[k] = s
-        for e in range(dg.size):
-            w = 0.0
-            for j in range(n):
-                w += Del[e, j] * Z[j, c]
-            for k in range(n):
-                tmp[k] += dg[e] * Del[e, k] * w
-        for i in range(n):
-            s = 0.0
-            for k in range(n):
-                s -= Minv[i, k] * tmp[k]
-            out[n + i, c] = s
+            f = dg[e] * Del[e, k]
+            for c in range(m):
+                tmp[k, c] += f * w[c]
+    for i in range(n):
+        for c in range(m):
+            out[n + i, c] = 0.0
+        for k in range(n):
+            mik = Minv[i, k]
+            for c in range(m):
+                out[n + i, c] -= mik * tmp[k, c]
 
 
 @njit(cache=True)
@@ -113,31 +138,26 @@ def _run(y0, t0, h, nsteps, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, 
 
     record: store the state at the start of every step in Y[:, i] (and the end in Y[:, nsteps]).
     tangent: propagate Phi (2n x 2n, start from identity) with the exact derivative of the steps.
-    Returns the final state (and fills Y, Phi); stops early if the state is not finite.
+    Returns the final state (and fills Y, Phi); stops early if the state is not finite. The
+    excitation is evaluated three times a step (the two middle stages share their instant).
     """
     n = Minv.shape[0]
     ne = kinds.size
     y = y0.copy()
-    a1 = np.empty(n)
-    a2 = np.empty(n)
-    a3 = np.empty(n)
-    a4 = np.empty(n)
-    g1 = np.empty(ne)
-    g2 = np.empty(ne)
-    g3 = np.empty(ne)
-    g4 = np.empty(ne)
-    xs = np.empty(n)
-    vs = np.empty(n)
+    a1, a2, a3, a4 = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    g1, g2, g3, g4 = np.empty(ne), np.empty(ne), np.empty(ne), np.empty(ne)
+    xs, vs, rhs = np.empty(n), np.empty(n), np.empty(n)
+    v2, v3, v4 = np.empty(n), np.empty(n), np.empty(n)
+    F1, F2, F4 = np.empty(n), np.empty(n), np.empty(n)
+    cs, sn = np.empty(kh.size), np.empty(kh.size)
     m = 2 * n
     if tangent:
         for i in range(m):
             for j in range(m):
                 Phi[i, j] = 1.0 if i == j else 0.0
-    D1 = np.empty((m, m))
-    D2 = np.empty((m, m))
-    D3 = np.empty((m, m))
-    D4 = np.empty((m, m))
+    D1, D2, D3, D4 = np.empty((m, m)), np.empty((m, m)), np.empty((m, m)), np.empty((m, m))
     Zs = np.empty((m, m))
+    tmp, wv = np.empty((n, m)), np.empty(m)
     for step in range(nsteps):
         t = t0 + step * h
         if record:
@@ -145,36 +165,39 @@ def _run(y0, t0, h, nsteps, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, 
                 Y[i, step] = y[i]
         x = y[:n]
         v = y[n:]
-        _accel(x, v, t, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, kp, a1, g1)
+        _forcing(t, f0, fc, fs, kh, omega, cs, sn, F1)
+        _accel(x, v, F1, Minv, C, K, Del, kel, kinds, kp, a1, g1, rhs)
         for i in range(n):
             xs[i] = x[i] + 0.5 * h * v[i]
             vs[i] = v[i] + 0.5 * h * a1[i]
-        v2 = vs.copy()
-        _accel(xs, vs, t + 0.5 * h, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, kp, a2, g2)
+            v2[i] = vs[i]
+        _forcing(t + 0.5 * h, f0, fc, fs, kh, omega, cs, sn, F2)
+        _accel(xs, vs, F2, Minv, C, K, Del, kel, kinds, kp, a2, g2, rhs)
         for i in range(n):
             xs[i] = x[i] + 0.5 * h * v2[i]
             vs[i] = v[i] + 0.5 * h * a2[i]
-        v3 = vs.copy()
-        _accel(xs, vs, t + 0.5 * h, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, kp, a3, g3)
+            v3[i] = vs[i]
+        _accel(xs, vs, F2, Minv, C, K, Del, kel, kinds, kp, a3, g3, rhs)
         for i in range(n):
             xs[i] = x[i] + h * v3[i]
             vs[i] = v[i] + h * a3[i]
-        v4 = vs.copy()
-        _accel(xs, vs, t + h, Minv, C, K, f0, fc, fs, kh, omega, Del, kel, kinds, kp, a4, g4)
+            v4[i] = vs[i]
+        _forcing(t + h, f0, fc, fs, kh, omega, cs, sn, F4)
+        _accel(xs, vs, F4, Minv, C, K, Del, kel, kinds, kp, a4, g4, rhs)
         if tangent:
-            _tangent_apply(Phi, g1, Minv, C, K, Del, D1)
+            _tangent_apply(Phi, g1, Minv, C, K, Del, D1, tmp, wv)
             for i in range(m):
                 for j in range(m):
                     Zs[i, j] = Phi[i, j] + 0.5 * h * D1[i, j]
-            _tangent_apply(Zs, g2, Minv, C, K, Del, D2)
+            _tangent_apply(Zs, g2, Minv, C, K, Del, D2, tmp, wv)
             for i in range(m):
                 for j in range(m):
                     Zs[i, j] = Phi[i, j] + 0.5 * h * D2[i, j]
-            _tangent_apply(Zs, g3, Minv, C, K, Del, D3)
+            _tangent_apply(Zs, g3, Minv, C, K, Del, D3, tmp, wv)
             for i in range(m):
                 for j in range(m):
                     Zs[i, j] = Phi[i, j] + h * D3[i, j]
-            _tangent_apply(Zs, g4, Minv, C, K, Del, D4)
+            _tangent_apply(Zs, g4, Minv, C, K, Del, D4, tmp, wv)
             for i in range(m):
                 for j in range(m):
                     Phi[i, j] += h / 6.0 * (D1[i, j] + 2.0 * D2[i, j] + 2.0 * D3[i, j] + D4[i, j])

@@ -112,6 +112,70 @@ def test_the_tangents_run_records_the_states_of_a_plain_run_to_the_bit(p, model)
     assert np.array_equal(Y[:, :steps], o.y)
 
 
+def _rk4_reference(system, y0, h, steps, omega):
+    """RK4 written out with NumPy from the protocol's matrices, excitation and laws: the kernel's reference."""
+    M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+    ex = system.excitation
+    n = M.shape[0]
+    Del = np.asarray(system.element_directions, dtype=float).reshape(len(system.elements), n)
+
+    def f(t, y):
+        x, v = y[:n], y[n:]
+        force = np.asarray(ex.mean, dtype=float) + sum(
+            (np.asarray(c) * np.exp(1j * k * omega * t)).real for k, c in ex.harmonics.items())
+        f_nl = Del.T @ system.element_forces(x) if system.elements else 0.0
+        return np.concatenate([v, np.linalg.solve(M, force - C @ v - K @ x - f_nl)])
+
+    y = np.asarray(y0, dtype=float).copy()
+    for i in range(steps):
+        t = i * h
+        k1 = f(t, y)
+        k2 = f(t + 0.5 * h, y + 0.5 * h * k1)
+        k3 = f(t + 0.5 * h, y + 0.5 * h * k2)
+        k4 = f(t + h, y + h * k3)
+        y = y + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
+@pytest.mark.parametrize("model", ["linear", "III", "exact"])
+def test_the_kernel_steps_as_rk4_written_from_the_equations(linear2, p, model):
+    # the kernel evaluates each harmonic's cosine and sine once per instant, shares the two middle stages'
+    # excitation, and runs the tangent's columns innermost: the same steps as RK4 written out plainly
+    system = {"linear": linear2, "III": dl.Driveline(p), "exact": dl.Driveline(p, dl.ExactBacklash)}[model]
+    prep = ns._Prepared(system)
+    w = 0.95
+    omega = w * system.omega_ref
+    steps = 200
+    h = 2 * np.pi / omega / ns.default_steps(system, w)
+    y0 = dl.linear.initial_state(system, w) * 1.3
+    y, _, _ = prep.run(y0, 0.0, h, steps, omega)
+    ref = _rk4_reference(system, y0, h, steps, omega)
+    np.testing.assert_allclose(y, ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+def test_the_kernels_tangent_is_the_derivative_of_its_steps(p):
+    # Model I at a soft setting (a smooth law, so that central differences are accurate), over a
+    # stretch of a period with contacts made and lost
+    system = dl.Driveline(p.replace(sigma_g=1e5), dl.ModelI)
+    prep = ns._Prepared(system)
+    w = 0.95
+    omega = w * system.omega_ref
+    h = 2 * np.pi / omega / ns.default_steps(system, w)
+    steps = 600
+    y0 = dl.linear.initial_state(system, w) * 1.3
+    _, _, Phi = prep.run(y0, 0.0, h, steps, omega, tangent=True)
+    for j in range(y0.size):
+        # each column by central differences; the coordinates' scales differ by 1e5, so the step that
+        # balances truncation against rounding differs by column: the best of five must agree
+        errs = []
+        for rel in (1e-2, 1e-3, 1e-4, 1e-5, 1e-6):
+            e = np.zeros_like(y0)
+            e[j] = rel * abs(y0[j])
+            fd = (prep.run(y0 + e, 0.0, h, steps, omega)[0] - prep.run(y0 - e, 0.0, h, steps, omega)[0]) / (2 * e[j])
+            errs.append(np.abs(Phi[:, j] - fd).max() / np.abs(Phi[:, j]).max())
+        assert min(errs) < 1e-6, (j, errs)
+
+
 def test_sweep_up_down_and_independent_share_the_table(drv):
     w = np.linspace(0.95, 1.05, 3)
     up = ns.sweep(drv, w, direction="up")
