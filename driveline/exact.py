@@ -148,9 +148,10 @@ class _Mode:
     def modal(self, c: NDArray, t0: float, tau: NDArray) -> tuple[NDArray, NDArray]:
         """Modal coordinates and their rates at t0 + tau (shapes (2n, m))."""
         tau = np.atleast_1d(tau)
-        el = np.exp(np.outer(self.lam, tau))
-        en = np.exp(1j * np.outer(self.nu, t0 + tau))
-        q = c[:, None] * el + self.P @ en + np.outer(self.secular, tau)
+        # (the outer products by broadcasting: np.outer's own arithmetic, without its dispatch)
+        el = np.exp(self.lam[:, None] * tau[None, :])
+        en = np.exp(1j * (self.nu[:, None] * (t0 + tau)[None, :]))
+        q = c[:, None] * el + self.P @ en + self.secular[:, None] * tau[None, :]
         qd = (self.lam * c)[:, None] * el + (self.P * (1j * self.nu)) @ en + self.secular[:, None]
         return q, qd
 
@@ -197,6 +198,9 @@ class _Exact:
         self.x_scale = np.asarray(system.x_scale, dtype=float)
         self.v_ref = np.array([float(np.max(np.abs(b))) if b.size else 1.0 for b in self.breaks])
         self._modes: dict[tuple[int, ...], _Mode] = {}
+        # the breakpoints padded into one array, for the compiled event search (made at its first call)
+        self._breaks_pad: NDArray | None = None
+        self._nbreaks: NDArray | None = None
 
     def mode(self, pieces: tuple[int, ...]) -> _Mode:
         if pieces not in self._modes:
@@ -405,56 +409,100 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
     minimum of g between samples that reaches 0 (the minimum located first);
     every root is refined to the resolution of double precision. A minimum
     that stays within 1e-9 of the boundary's size without crossing is a
-    grazing touch, recorded in ``touches``.
+    grazing touch, recorded in ``touches``. The search is one compiled call
+    (:func:`_event_search`).
     """
-    n_grid = _grid_size(mode, tau_max)
+    if ex._breaks_pad is None:
+        nb = np.array([b.size for b in ex.breaks], dtype=np.int64)
+        pad = np.zeros((len(ex.breaks), max(1, int(nb.max(initial=0)))))
+        for e, b in enumerate(ex.breaks):
+            pad[e, :b.size] = b
+        ex._breaks_pad, ex._nbreaks = pad, nb
+    fresh_e, fresh_level = (-1, 0.0) if fresh is None else (int(fresh[0]), float(fresh[1]))
+    found, hit, e, side, tt = _event_search(
+        tau_max, _grid_size(mode, tau_max), t0, mode.lam, c, mode.P, mode.nu, mode.secular,
+        np.ascontiguousarray(mode.ax), ex._breaks_pad, ex._nbreaks, np.asarray(mode.pieces, dtype=np.int64),
+        fresh_e, fresh_level)
+    for row in tt:
+        touches.append((float(row[0]), int(row[1]), float(row[2]), float(row[3])))
+    return (float(hit), int(e), int(side)) if found else None
 
-    def tau(k: int) -> float:
-        return _grid_point(k, n_grid, tau_max)
 
-    best = None
-    for e, b in enumerate(ex.breaks):
-        i = mode.pieces[e]
-        args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, mode.ax[e])
-        w_all, wd_all = _deflection_grid(tau_max, n_grid, *args)
-        for side, idx in ((-1, i - 1), (+1, i)):          # the lower and the upper boundary of the piece
-            if idx < 0 or idx >= b.size:
+@njit(cache=True)
+def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, pieces, fresh_e, fresh_level):
+    """:func:`_first_event` compiled: (found, tau, element, side, touches (rows t, element, level, g)).
+
+    The same steps in the same order as the search written with NumPy arrays (each sample's
+    ``g = side (level - w)`` and rate, the first sample outside, the minima before it), so
+    every event and touch is the same to the bit."""
+    ne = nbreaks.size
+    touch = np.empty((2 * ne * n_grid, 4))
+    nt = 0
+    found = False
+    best, best_e, best_side = 0.0, -1, 0
+    g = np.empty(n_grid)
+    gd = np.empty(n_grid)
+    for e in range(ne):
+        i = pieces[e]
+        a = ax[e]
+        w_all, wd_all = _deflection_grid(tau_max, n_grid, t0, lam, c, P, nu, sec, a)
+        for s_ in range(2):
+            side = -1 if s_ == 0 else 1
+            idx = i - 1 if s_ == 0 else i
+            if idx < 0 or idx >= nbreaks[e]:
                 continue
-            level = float(b[idx])
-            g, gd = side * (level - w_all), -side * wd_all
-            is_fresh = fresh is not None and fresh == (e, level)
+            level = breaks[e, idx]
+            for k in range(n_grid):
+                g[k] = side * (level - w_all[k])
+                gd[k] = -side * wd_all[k]
+            is_fresh = fresh_e == e and fresh_level == level
             if is_fresh:
-                g = g.copy()
                 g[0] = 0.0
-            hit = None
-            out = np.nonzero(g[1:] <= 0.0)[0]
-            k_out = int(out[0]) if out.size else n_grid
+            k_out = n_grid
+            for k in range(n_grid - 1):
+                if g[k + 1] <= 0.0:
+                    k_out = k
+                    break
+            hit = 0.0
+            have = False
             # minima of g between samples, before the first sample outside
-            for k in np.nonzero((gd[:-1] < 0) & (gd[1:] > 0))[0]:
+            for k in range(n_grid - 1):
+                if not (gd[k] < 0 and gd[k + 1] > 0):
+                    continue
                 if k >= k_out:
                     break
-                sm = _bracketed_root(tau(k), tau(k + 1), *args, level, side, True)
-                gm = _g_at(sm, *args, level, side, False)[0]
+                sm = _bracketed_root(_grid_point(k, n_grid, tau_max), _grid_point(k + 1, n_grid, tau_max),
+                                     t0, lam, c, P, nu, sec, a, level, side, True)
+                gm = _g_at(sm, t0, lam, c, P, nu, sec, a, level, side, False)[0]
                 if gm <= 0.0:
-                    hit = _bracketed_root(tau(k), sm, *args, level, side, False) if g[k] > 0 else sm
+                    hit = _bracketed_root(_grid_point(k, n_grid, tau_max), sm, t0, lam, c, P, nu, sec, a, level,
+                                          side, False) if g[k] > 0 else sm
+                    have = True
                     break
                 if gm < 1e-9 * max(abs(level), 1e-300):
-                    touches.append((t0 + sm, e, level, gm))
-            if hit is None and k_out < n_grid:
+                    touch[nt, 0] = t0 + sm
+                    touch[nt, 1] = e
+                    touch[nt, 2] = level
+                    touch[nt, 3] = gm
+                    nt += 1
+            if not have and k_out < n_grid:
                 k = k_out
-                lo = tau(k)
+                lo = _grid_point(k, n_grid, tau_max)
                 if is_fresh and k == 0:
                     # leaving the boundary just crossed and coming back within one sample:
                     # bracket from the maximum of g in between
                     if gd[0] > 0 and gd[1] < 0:
-                        lo = _bracketed_root(tau(0), tau(1), *args, level, side, True)
-                    if _g_at(lo, *args, level, side, False)[0] <= 0.0:
+                        lo = _bracketed_root(_grid_point(0, n_grid, tau_max), _grid_point(1, n_grid, tau_max),
+                                             t0, lam, c, P, nu, sec, a, level, side, True)
+                    if _g_at(lo, t0, lam, c, P, nu, sec, a, level, side, False)[0] <= 0.0:
                         continue                             # never left: a grazing start
-                glo = _g_at(lo, *args, level, side, False)[0]
-                hit = _bracketed_root(lo, tau(k + 1), *args, level, side, False) if glo > 0 else lo
-            if hit is not None and (best is None or hit < best[0]):
-                best = (hit, e, side)
-    return best
+                glo = _g_at(lo, t0, lam, c, P, nu, sec, a, level, side, False)[0]
+                hit = _bracketed_root(lo, _grid_point(k + 1, n_grid, tau_max), t0, lam, c, P, nu, sec, a, level,
+                                      side, False) if glo > 0 else lo
+                have = True
+            if have and (not found or hit < best):
+                found, best, best_e, best_side = True, hit, e, side
+    return found, best, best_e, best_side, touch[:nt]
 
 
 def period_map(system: MechanicalSystem, y0: NDArray, omega_bar: float, t0: float = 0.0,
@@ -502,7 +550,8 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
     y = np.asarray(y0, dtype=float).copy()
     t = t0
     pieces = ex.pieces_of(y)
-    Phi = np.eye(2 * ex.n) if monodromy else None
+    eye = np.eye(2 * ex.n)
+    Phi = eye.copy() if monodromy else None
     S = np.zeros(2 * ex.n) if monodromy else None
     events: list[_Event] = []
     segments = []
@@ -543,7 +592,7 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
             nrm = np.zeros(2 * ex.n)
             nrm[:ex.n] = ex.D[e]
             if wd != 0.0 and np.any(jump):
-                Phi = (np.eye(2 * ex.n) + np.outer(jump, nrm) / wd) @ Phi
+                Phi = (eye + np.outer(jump, nrm) / wd) @ Phi
         fresh = (e, float(level))
         if len(events) > max_events * periods:
             chattering = True

@@ -148,3 +148,95 @@ def test_rate_zeros_are_the_extremes_of_each_segment(drv_exact):
         assert cand.min() <= w.min() + 1e-12 * span and cand.max() >= w.max() - 1e-12 * span
         assert cand.min() >= w.min() - 1e-4 * span and cand.max() <= w.max() + 1e-4 * span
         assert cand[0] == pytest.approx(w[0], rel=1e-12, abs=1e-15) and cand[1] == pytest.approx(w[-1], rel=1e-9)
+
+
+def _first_event_arrays(ex, mode, c, t0, tau_max, fresh, touches):
+    """The event search written with NumPy arrays (the solver's before it was one compiled call): the
+    reference the compiled search must equal to the bit."""
+    n_grid = exact._grid_size(mode, tau_max)
+
+    def tau(k):
+        return exact._grid_point(k, n_grid, tau_max)
+
+    best = None
+    for e, b in enumerate(ex.breaks):
+        i = mode.pieces[e]
+        args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, mode.ax[e])
+        w_all, wd_all = exact._deflection_grid(tau_max, n_grid, *args)
+        for side, idx in ((-1, i - 1), (+1, i)):
+            if idx < 0 or idx >= b.size:
+                continue
+            level = float(b[idx])
+            g, gd = side * (level - w_all), -side * wd_all
+            is_fresh = fresh is not None and fresh == (e, level)
+            if is_fresh:
+                g = g.copy()
+                g[0] = 0.0
+            hit = None
+            out = np.nonzero(g[1:] <= 0.0)[0]
+            k_out = int(out[0]) if out.size else n_grid
+            for k in np.nonzero((gd[:-1] < 0) & (gd[1:] > 0))[0]:
+                if k >= k_out:
+                    break
+                sm = exact._bracketed_root(tau(k), tau(k + 1), *args, level, side, True)
+                gm = exact._g_at(sm, *args, level, side, False)[0]
+                if gm <= 0.0:
+                    hit = exact._bracketed_root(tau(k), sm, *args, level, side, False) if g[k] > 0 else sm
+                    break
+                if gm < 1e-9 * max(abs(level), 1e-300):
+                    touches.append((t0 + sm, e, level, gm))
+            if hit is None and k_out < n_grid:
+                k = k_out
+                lo = tau(k)
+                if is_fresh and k == 0:
+                    if gd[0] > 0 and gd[1] < 0:
+                        lo = exact._bracketed_root(tau(0), tau(1), *args, level, side, True)
+                    if exact._g_at(lo, *args, level, side, False)[0] <= 0.0:
+                        continue
+                glo = exact._g_at(lo, *args, level, side, False)[0]
+                hit = exact._bracketed_root(lo, tau(k + 1), *args, level, side, False) if glo > 0 else lo
+            if hit is not None and (best is None or hit < best[0]):
+                best = (hit, e, side)
+    return best
+
+
+@pytest.mark.parametrize("case", ["0.825", "1.0", "1.3", "grazing", "off the orbit"])
+def test_the_compiled_event_search_finds_the_array_searchs_events_to_the_bit(drv_exact, case):
+    """Every segment of a period (impacts on both flanks, a grazing orbit, a transient start): the same
+    event, element, side and touches as the search written with arrays."""
+    if case == "grazing":
+        w, h = 0.5, 0.1
+        H = 1.0 / (1.0 - w**2 + 0.1j * w)
+        system = Grazer(F=h * (1 - 1e-12) / abs(H))
+        Z = system.excitation.harmonics[1][0] * H
+        y = np.array([Z.real, -w * Z.imag])
+    else:
+        system, w = drv_exact, 0.95 if case == "off the orbit" else float(case)
+        r = exact.steady_state(system, w)
+        assert r.success, r.message
+        y = r.y0 * (1.3 if case == "off the orbit" else 1.0)
+    ex = exact._Exact(system)
+    omega = w * system.omega_ref
+    t, t_end = 0.0, 2 * np.pi / omega
+    pieces, fresh, seen, touched = ex.pieces_of(y), None, 0, 0
+    while t < t_end:
+        mode = ex.mode(pieces)
+        mode.at_frequency(omega)
+        c = mode.start(t, y)
+        ta, tb = [], []
+        a = exact._first_event(ex, mode, c, t, t_end - t, fresh, ta)
+        b = _first_event_arrays(ex, mode, c, t, t_end - t, fresh, tb)
+        assert a == b and ta == tb
+        touched += len(ta)
+        if a is None:
+            break
+        seen += 1
+        y = mode.state(c, t, np.array([a[0]]))[0][:, 0]
+        t += a[0]
+        i = pieces[a[1]]
+        level = float(ex.breaks[a[1]][i - 1 if a[2] < 0 else i])
+        pieces = tuple(p + a[2] if k == a[1] else p for k, p in enumerate(pieces))
+        fresh = (a[1], level)
+    assert (seen, touched) != (0, 0) or case == "1.3"
+    if case == "grazing":
+        assert touched >= 2
