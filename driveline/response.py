@@ -208,25 +208,36 @@ def stats(solution: PeriodicSolution) -> dict[str, Any]:
     dict[str, Any]
         The statistics of every output over one period, and the regime.
     """
+    return _stats(solution, _stat_columns(solution.system))
+
+
+def _stats(solution: PeriodicSolution, cols: list[tuple[str, str, Any, str]]) -> dict[str, Any]:
+    """:func:`stats` with the system's statistic columns given (a sweep table lists them once for all its
+    rows). Each output's extremes are evaluated once for its max and min, and a solution with
+    ``_stat_samples`` (the harmonic balance: its positions without its velocities, which no statistic
+    reads) gives its samples that way; the numbers are those of every output evaluated in full."""
     system = solution.system
-    smp = solution.samples()
+    smp = solution._stat_samples() if hasattr(solution, "_stat_samples") else solution.samples()
     t, X, _ = smp
     out: dict[str, Any] = {}
     extremes: dict[int, tuple[float, float]] = {}
+    linear: dict[int, tuple[float, float]] = {}
 
     def element_extremes(i: int) -> tuple[float, float]:
         if i not in extremes:
             extremes[i] = solution.extremes(system.elements[i].direction, smp)
         return extremes[i]
 
-    for col, s, o, _ in _stat_columns(system):
+    for col, s, o, _ in cols:
         if o.element is not None:
             e = system.elements[o.element]
             lo, hi = element_extremes(o.element)
             F = e.stiffness * e.law.delta(np.array([lo, hi]))
             out[col] = float(F.max() if s == "max" else F.min())
         elif s in ("max", "min"):
-            lo, hi = solution.extremes(o.combination, smp)
+            if id(o) not in linear:          # the same output's max and min: one evaluation
+                linear[id(o)] = solution.extremes(o.combination, smp)
+            lo, hi = linear[id(o)]
             out[col] = float(hi if s == "max" else lo)
         else:
             y = o.combination @ X
@@ -251,9 +262,14 @@ def row(solution: PeriodicSolution) -> dict[str, Any]:
     dict[str, Any]
         One row of a sweep table: omega_bar, the statistics (if converged) and the flags.
     """
+    return _row(solution, None)
+
+
+def _row(solution: PeriodicSolution, cols: list | None) -> dict[str, Any]:
+    """:func:`row` with the system's statistic columns given (None: listed here)."""
     r: dict[str, Any] = {"omega_bar": float(solution.omega_bar)}
     if solution.success:
-        r.update(stats(solution))
+        r.update(_stats(solution, _stat_columns(solution.system) if cols is None else cols))
     r.update(converged=bool(solution.success), stable=getattr(solution, "stable", None),
              iterations=getattr(solution, "iterations", None), residual=getattr(solution, "residual", None))
     return r
@@ -277,7 +293,8 @@ def frame(system, solutions: Iterable[PeriodicSolution], extra: dict[str, Any] |
         The sweep table of some solutions of one system (columns :func:`columns`, units in attrs).
     """
     cols = columns(system)
-    df = pd.DataFrame([row(s) for s in solutions], columns=cols)
+    stat_cols = _stat_columns(system)
+    df = pd.DataFrame([_row(s, stat_cols) for s in solutions], columns=cols)
     u = units(system)
     for k, v in (extra or {}).items():
         df[k] = v

@@ -167,3 +167,23 @@ def test_failures_are_one_record_type(p):
     assert nat.failures and all(isinstance(f, response.Failure) for f in nat.failures)
     d = nat.failures[0].as_dict()
     assert set(d) == {"omega_bar", "status", "message", "residual", "recovered"} and isinstance(d["status"], int)
+
+
+@pytest.mark.parametrize("law", ["III", "I", "exact"])
+def test_a_sweep_tables_rows_are_each_points_statistics_to_the_bit(p, law):
+    # the table lists the statistic columns once, evaluates each output's extremes once for its max and
+    # min, and takes the harmonic balance's positions without its velocities: the numbers of stats()
+    system = {"III": dl.Driveline(p), "I": dl.Driveline(p.replace(sigma_g=1e8), dl.ModelI),
+              "exact": dl.Driveline(p, dl.ExactBacklash)}[law]
+    sw = dl.hbm.sweep(system, (0.8, 1.2), harmonics=8, stability=False)
+    df = sw.to_frame()
+    for i in range(0, len(sw.points), 7):
+        q = sw.points[i]
+        full = q.stats()
+        assert {k: df[k].iloc[i] for k in full} == full
+        t, X, V = q.samples()
+        t2, X2, none = q._stat_samples()
+        assert none is None and np.array_equal(t, t2) and np.array_equal(X, X2)
+        # and the statistics by hand from the full samples: each output's extremes
+        lo, hi = q.extremes(system.elements[0].direction, (t, X, V))
+        assert (full["delta2_min"], full["delta2_max"]) == (lo, hi)

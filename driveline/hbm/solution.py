@@ -139,19 +139,30 @@ class HBMResult(response.PeriodicResult):
         The trigonometric polynomials are evaluated by an inverse FFT (exact at
         the instants).
         """
+        t, X = self._positions(n_points)
+        if self.harmonics >= n_points / 2:
+            return t, X, self.velocity(t)
+        return t, X, self._series(self.coefficients @ self.hb.D.T * self.hb.Omega(self.omega_bar), n_points)
+
+    def _stat_samples(self, n_points: int = 4096) -> tuple[NDArray, NDArray, None]:
+        """``(t, x, None)``: :meth:`samples` without the velocities, which no statistic reads (the same
+        transform of the same coefficients, so the same positions to the bit)."""
+        return (*self._positions(n_points), None)
+
+    def _positions(self, n_points: int) -> tuple[NDArray, NDArray]:
         n_points = _v.integer("n_points", n_points, 2 * self.harmonics + 1, hint="pass more points")
         t = np.arange(n_points) * self.period / n_points
+        if self.harmonics >= n_points / 2:
+            return t, self(t)
+        return t, self._series(self.coefficients, n_points)
+
+    def _series(self, C: NDArray, n_points: int) -> NDArray:
+        """The trigonometric polynomials in the rows of ``C`` at the n_points instants (an inverse FFT)."""
         N = self.harmonics
-        if N >= n_points / 2:
-            return t, self(t), self.velocity(t)
-        Z = self.coefficients
-        out = []
-        for C in (Z, Z @ self.hb.D.T * self.hb.Omega(self.omega_bar)):
-            spec = np.zeros((C.shape[0], n_points // 2 + 1), dtype=complex)
-            spec[:, 0] = C[:, 0] * n_points
-            spec[:, 1:N + 1] = (C[:, 1::2] - 1j * C[:, 2::2]) * (0.5 * n_points)
-            out.append(np.fft.irfft(spec, n=n_points, axis=1))
-        return t, out[0], out[1]
+        spec = np.zeros((C.shape[0], n_points // 2 + 1), dtype=complex)
+        spec[:, 0] = C[:, 0] * n_points
+        spec[:, 1:N + 1] = (C[:, 1::2] - 1j * C[:, 2::2]) * (0.5 * n_points)
+        return np.fft.irfft(spec, n=n_points, axis=1)
 
     def extremes(self, combination: NDArray[np.float64], samples: tuple | None = None,
                  n_points: int = 4096) -> tuple[float, float]:
