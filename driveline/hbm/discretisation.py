@@ -409,7 +409,11 @@ class HarmonicBalance:
                 R[i * nc:(i + 1) * nc] += fc[i]
         if not jacobian:
             return R, None, None, None
-        J = self._LK + W * self._LC + (W * W) * self._LM
+        # LK + W LC + W^2 LM, in place: the same sums in the same order as the expression (an IEEE
+        # sum is commutative, so (W LC) + LK is LK + (W LC) to the bit), without its temporaries
+        J = W * self._LC
+        J += self._LK
+        J += (W * W) * self._LM
         if self._kernels:
             for i, j in self._blocks:
                 Jij = J[i * nc:(i + 1) * nc, j * nc:(j + 1) * nc]
@@ -435,7 +439,9 @@ class HarmonicBalance:
             R, J, dw, da = self.residual(u * s, w, a, jacobian)
             if not jacobian:
                 return R / fs, None, None
-            return R / fs, J * s[None, :] / fs, (dw if omega_bar is None else da) / fs
+            J *= s[None, :]       # (J s) / fs, in place: J is this call's own
+            J /= fs
+            return R / fs, J, (dw if omega_bar is None else da) / fs
 
         return fun
 
