@@ -186,3 +186,8 @@ def test_the_stop_tests_from_the_maps_cell_are_the_stop_tests_of_their_own_run(p
         stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell=cell, return_runs=True)
     # an accomplished cell has no stop to test
     assert stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell={**cell, "accomplished": True}) is None
+    # a cell without the keys the tests read is refused by name, before any solve
+    for bad in ({"accomplished": False, "last": cell["last"]}, [cell["last"], cell["stop"]]):
+        with pytest.raises(ValueError, match="cell must be a mapping with the keys 'accomplished', 'last' and "
+                                             "'stop'"):
+            stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell=bad)

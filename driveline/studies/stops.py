@@ -215,6 +215,12 @@ def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_gr
         ``||R||/||F||``; ``*_scaled`` distances in the continuation's scaled
         unknowns; ``*_s`` seconds. Columns are listed by
         :func:`stop_mechanisms`.
+
+    Raises
+    ------
+    ValueError
+        For a setting out of its range (the message names it), a ``cell`` that is not a mapping
+        with the keys above, or a ``cell`` with ``return_runs``.
     """
     t0 = time.perf_counter()
     proc = _check_procedure(procedure)
@@ -235,6 +241,10 @@ def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_gr
     elif return_runs:
         raise ValueError("return_runs=True returns the procedure's sweep, which a cell does not hold: "
                          "pass cell=None")
+    elif not isinstance(cell, Mapping) or not {"accomplished", "last", "stop"} <= set(cell):
+        got = sorted(cell) if isinstance(cell, Mapping) else type(cell).__name__
+        raise ValueError("cell must be a mapping with the keys 'accomplished', 'last' and 'stop' (what "
+                         f"feasibility_study.procedure_cell returns), or None to run the procedure; got {got!r}")
     if cell["accomplished"] or cell["stop"] is None or cell["last"] is None:
         return None
     fail, last = cell["stop"], cell["last"]
