@@ -1063,13 +1063,6 @@ class _GrazingStep:
         return limit
 
 
-def _crossing(mu_before: NDArray, mu_after: NDArray) -> complex:
-    """The multiplier that crossed the unit circle between two points: the one of the later point
-    nearest it (in modulus)."""
-    m = mu_after if mu_after is not None else mu_before
-    return complex(m[np.argmin(np.abs(np.abs(m) - 1.0))])
-
-
 def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5), direction: str = "up",
            step: float = 0.005, h_min: float = 1e-9, h_max: float | None = None, tol: float = 1e-10,
            max_iter: int = 8, max_steps: int = 20000, max_events: int = 2000,
@@ -1158,9 +1151,9 @@ def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5)
                           "kind": "upper" if T[i][-1] > 0 else "lower"})
         if pts[i].unstable_multipliers != pts[i + 1].unstable_multipliers:
             before, after, _, bracket, _ = locate_change(prob, a, T[i], b, unstable, tol=1e-6)
-            mu = _crossing(None, np.linalg.eigvals(prob.map(after[:-1], after[-1])["monodromy"]))
-            ang = abs(float(np.angle(mu)))
-            kind = "fold" if ang < 0.1 else ("period doubling" if ang > math.pi - 0.1 else "Neimark-Sacker")
+            mu = _stability.crossed_multiplier(np.linalg.eigvals(prob.map(before[:-1], before[-1])["monodromy"]),
+                                               np.linalg.eigvals(prob.map(after[:-1], after[-1])["monodromy"]))
+            kind = _stability.crossing_kind(mu)
             changes.append({"omega_bar": float(0.5 * (before[-1] + after[-1])), "index": i,
                             "unstable_before": pts[i].unstable_multipliers,
                             "unstable_after": pts[i + 1].unstable_multipliers,

@@ -39,9 +39,12 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import _stability
 from . import _validate as _v
+from ._stability import crossed_multiplier, crossing_kind
 
 __all__ = [
     "REGIMES",
+    "crossed_multiplier",
+    "crossing_kind",
     "Status",
     "SweepStatus",
     "Failure",

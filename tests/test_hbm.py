@@ -301,6 +301,26 @@ def test_stability_changes_are_located_at_the_crossing_and_classified():
     assert list(ch["unstable_after"]) == [1, 0] and (np.abs(ch["multiplier_abs"] - 1) < 1e-3).all()
 
 
+def test_the_crossed_multiplier_is_the_one_that_changed_side_not_the_nearest_to_the_circle():
+    from driveline._stability import TOL, crossed_multiplier, crossing_kind
+
+    r = np.exp(2 * np.pi * TOL)
+    # a lightly damped pair sits nearer the circle than the real multiplier that crosses it
+    before = np.array([0.999 * np.exp(1.0j), 0.999 * np.exp(-1.0j), 0.97, 0.2])
+    after = np.array([0.9991 * np.exp(1.0j), 0.9991 * np.exp(-1.0j), 1.03, 0.2])
+    m = crossed_multiplier(before, after)
+    assert m == 1.03 and crossing_kind(m) == "fold"
+    # a pair crossing (Neimark-Sacker) beside a real multiplier that stays inside
+    m = crossed_multiplier([0.9 * np.exp(1.4j), 0.9 * np.exp(-1.4j), 0.999], [1.2 * np.exp(1.4j), 1.2 * np.exp(-1.4j), 0.999])
+    assert abs(m) == pytest.approx(1.2) and crossing_kind(m) == "Neimark-Sacker"
+    # one side only, or no pair on opposite sides: the multiplier nearest the circle |mu| = exp(2 pi TOL)
+    assert crossed_multiplier(None, [0.5, -0.9999]) == -0.9999
+    assert crossed_multiplier([0.5, 1.5], None) == 1.5
+    assert crossed_multiplier([0.5, r + 0.1], [0.5, r + 0.2]) == r + 0.2
+    with pytest.raises(ValueError, match="needs the multipliers of at least one point"):
+        crossed_multiplier(None, [])
+
+
 @pytest.mark.parametrize("aft, n_time", [("sampled", 4096), ("exact", 64)])
 def test_a_pickled_discretisation_is_rebuilt_to_the_bit_and_stays_small(p, aft, n_time):
     # pickled as its arguments (not its megabytes of operators), rebuilt by __init__: the same arrays

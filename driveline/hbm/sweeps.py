@@ -744,10 +744,8 @@ def stability_changes(sw: HBMSweep, tol: float = 1e-8, max_bisections: int = 40)
             continue
         a, b = path_point(sw.points[i]), path_point(sw.points[i + 1])
         before, after, _, bracket, _ = locate_change(fun, a, T[i], b, count, tol, max_bisections)
-        mu = result_at(after).multipliers
-        m = complex(mu[np.argmin(np.abs(np.abs(mu) - 1.0))])
-        ang = abs(float(np.angle(m)))
-        kind = "fold" if ang < 0.1 else ("period doubling" if ang > math.pi - 0.1 else "Neimark-Sacker")
+        m = _stability.crossed_multiplier(result_at(before).multipliers, result_at(after).multipliers)
+        kind = _stability.crossing_kind(m)
         rows.append({"omega_bar": float(0.5 * (before[-1] + after[-1])), "index": i,
                      "unstable_before": int(counts[i]), "unstable_after": int(counts[i + 1]),
                      "multiplier_abs": float(abs(m)), "multiplier_arg_rad": float(np.angle(m)), "kind": kind,

@@ -27,7 +27,6 @@ The evidence behind the chapter "Why harmonic balance fails":
 from __future__ import annotations
 
 import dataclasses
-import math
 from typing import Any
 
 import numpy as np
@@ -39,6 +38,7 @@ from ..claims import claims_frame, load_claims, verdict
 from ..hbm import locate_folds
 from ..paper import Driveline
 from ..params import DrivelineParams
+from ..response import crossing_kind
 from ._base import Study, crossings, paper_params
 from .feasibility_study import RANGE
 from .stops import NATURAL, stop_mechanisms, summary
@@ -244,27 +244,6 @@ def reversal(sw: hbm.HBMSweep, every: int = 5) -> dict[str, Any]:
             "retrace_max": float(max(d)), "median_step": float(np.median(np.sqrt(L2)))}
 
 
-def crossing_kind(multiplier: complex, tol: float = 0.1) -> str:
-    """The bifurcation a Floquet multiplier on the unit circle signals, by its argument.
-
-    Parameters
-    ----------
-    multiplier : complex
-        The multiplier that crosses the unit circle.
-    tol : float, optional
-        The largest distance in argument [rad] from 0 (or from pi) still read
-        as +1 (or -1); default ``0.1``.
-
-    Returns
-    -------
-    str
-        "fold" (near +1: a saddle-node), "period doubling" (near -1) or
-        "Neimark-Sacker" (a complex pair).
-    """
-    ang = abs(float(np.angle(complex(multiplier))))
-    return "fold" if ang < tol else ("period doubling" if ang > math.pi - tol else "Neimark-Sacker")
-
-
 def classify_changes(changes: pd.DataFrame, folds: pd.DataFrame, tol: float = FOLD_MATCH) -> pd.DataFrame:
     """Each change of stability classified by its crossing multiplier and located against the folds.
 
@@ -285,8 +264,9 @@ def classify_changes(changes: pd.DataFrame, folds: pd.DataFrame, tol: float = FO
         ``changes`` with ``kind`` set by :func:`crossing_kind`,
         ``nearest_fold_omega_bar``, ``fold_distance`` (NaN without folds) and
         ``at_fold`` (``fold_distance <= tol``) and ``crossing_resolved``
-        (the multiplier nearest the unit circle at the located change lies
-        within :data:`RESOLVED` of it: else the count jumps there without a
+        (the multiplier that crossed at the located change,
+        :func:`~driveline.response.crossed_multiplier`, lies within
+        :data:`RESOLVED` of the unit circle: else the count jumps there without a
         multiplier on the circle, and the kind is not that of a crossing).
     """
     out = changes.copy()
