@@ -198,9 +198,11 @@ class _Exact:
         self.x_scale = np.asarray(system.x_scale, dtype=float)
         self.v_ref = np.array([float(np.max(np.abs(b))) if b.size else 1.0 for b in self.breaks])
         self._modes: dict[tuple[int, ...], _Mode] = {}
-        # the breakpoints padded into one array, for the compiled event search (made at its first call)
-        self._breaks_pad: NDArray | None = None
-        self._nbreaks: NDArray | None = None
+        # the breakpoints padded into one array, for the compiled event search
+        self._nbreaks = np.array([b.size for b in self.breaks], dtype=np.int64)
+        self._breaks_pad = np.zeros((len(self.breaks), max(1, int(self._nbreaks.max(initial=0)))))
+        for e, b in enumerate(self.breaks):
+            self._breaks_pad[e, :b.size] = b
 
     def mode(self, pieces: tuple[int, ...]) -> _Mode:
         if pieces not in self._modes:
@@ -412,12 +414,6 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
     grazing touch, recorded in ``touches``. The search is one compiled call
     (:func:`_event_search`).
     """
-    if ex._breaks_pad is None:
-        nb = np.array([b.size for b in ex.breaks], dtype=np.int64)
-        pad = np.zeros((len(ex.breaks), max(1, int(nb.max(initial=0)))))
-        for e, b in enumerate(ex.breaks):
-            pad[e, :b.size] = b
-        ex._breaks_pad, ex._nbreaks = pad, nb
     fresh_e, fresh_level = (-1, 0.0) if fresh is None else (int(fresh[0]), float(fresh[1]))
     found, hit, e, side, tt = _event_search(
         tau_max, _grid_size(mode, tau_max), t0, mode.lam, c, mode.P, mode.nu, mode.secular,

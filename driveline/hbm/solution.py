@@ -139,26 +139,24 @@ class HBMResult(response.PeriodicResult):
         The trigonometric polynomials are evaluated by an inverse FFT (exact at
         the instants).
         """
-        t, X = self._positions(n_points)
-        if self.harmonics >= n_points / 2:
-            return t, X, self.velocity(t)
-        return t, X, self._series(self.coefficients @ self.hb.D.T * self.hb.Omega(self.omega_bar), n_points)
+        t = self._instants(n_points)
+        V = self.coefficients @ self.hb.D.T * self.hb.Omega(self.omega_bar)
+        return t, self._series(self.coefficients, t), self._series(V, t)
 
     def _stat_samples(self, n_points: int = 4096) -> tuple[NDArray, NDArray, None]:
         """``(t, x, None)``: :meth:`samples` without the velocities, which no statistic reads (the same
         transform of the same coefficients, so the same positions to the bit)."""
-        return (*self._positions(n_points), None)
+        t = self._instants(n_points)
+        return t, self._series(self.coefficients, t), None
 
-    def _positions(self, n_points: int) -> tuple[NDArray, NDArray]:
+    def _instants(self, n_points: int) -> NDArray:
         n_points = _v.integer("n_points", n_points, 2 * self.harmonics + 1, hint="pass more points")
-        t = np.arange(n_points) * self.period / n_points
-        if self.harmonics >= n_points / 2:
-            return t, self(t)
-        return t, self._series(self.coefficients, n_points)
+        return np.arange(n_points) * self.period / n_points
 
-    def _series(self, C: NDArray, n_points: int) -> NDArray:
-        """The trigonometric polynomials in the rows of ``C`` at the n_points instants (an inverse FFT)."""
-        N = self.harmonics
+    def _series(self, C: NDArray, t: NDArray) -> NDArray:
+        """The trigonometric polynomials in the rows of ``C`` at the equally spaced instants ``t`` of one
+        period (at least 2N + 1 of them, :meth:`_instants`), by an inverse FFT."""
+        n_points, N = t.size, self.harmonics
         spec = np.zeros((C.shape[0], n_points // 2 + 1), dtype=complex)
         spec[:, 0] = C[:, 0] * n_points
         spec[:, 1:N + 1] = (C[:, 1::2] - 1j * C[:, 2::2]) * (0.5 * n_points)

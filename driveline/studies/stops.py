@@ -237,7 +237,8 @@ def stop_tests(system: Driveline, harmonics: int, procedure: Procedure, exact_gr
     if cell is None:
         v = proc.verdict(system, N)
         runs["sweep"] = v["sweep"]
-        cell = {"accomplished": v["accomplished"], **dict(zip(("last", "stop"), sweep_end(v["sweep"])))}
+        last, stop = sweep_end(v["sweep"])
+        cell = {"accomplished": v["accomplished"], "last": last, "stop": stop}
     elif return_runs:
         raise ValueError("return_runs=True returns the procedure's sweep, which a cell does not hold: "
                          "pass cell=None")
