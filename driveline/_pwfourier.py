@@ -478,12 +478,23 @@ def product_block(sums: ArrayLike, n_rows: int, n_cols: int) -> NDArray[np.float
     return block(T, nr, nq)
 
 
+@njit(cache=True)
+def _gather_block(T, i1, f1, i2, f2, out):
+    """``out = f1 * T[i1] + f2 * T[i2]`` elementwise (the product block's table form,
+    :func:`driveline._pwfourier.block`): the same two products and one sum per entry as NumPy's."""
+    n, m = out.shape
+    for r in range(n):
+        for q in range(m):
+            out[r, q] = f1[r, q] * T[i1[r, q]] + f2[r, q] * T[i2[r, q]]
+
+
 def block(T: NDArray[np.float64], n_rows: int, n_cols: int) -> NDArray[np.float64]:
     """:func:`product_block` of sums already checked (a float array of shape (2, L), L large enough):
     the inner loops' form, without the checks."""
     i1, f1, i2, f2 = _block_tables(n_rows, n_cols, T.shape[1])
-    flat = T.ravel()
-    return f1 * flat.take(i1) + f2 * flat.take(i2)
+    out = np.empty(i1.shape)
+    _gather_block(np.ascontiguousarray(T, dtype=np.float64).reshape(-1), i1, f1, i2, f2, out)
+    return out
 
 
 # -- the projection -------------------------------------------------------------------------------------------

@@ -30,6 +30,16 @@ def test_fft_forms_of_the_transforms_equal_the_products():
         np.testing.assert_allclose(hb._analysis(x), x @ hb.P.T, rtol=0, atol=1e-13)
 
 
+def test_the_compiled_block_is_numpys_gather_to_the_bit():
+    from driveline import _pwfourier
+
+    rng = np.random.default_rng(7)
+    for nr, nq, L in ((0, 0, 1), (3, 2, 6), (6, 6, 13), (12, 6, 40)):
+        T = rng.standard_normal((2, L))
+        i1, f1, i2, f2 = _pwfourier._block_tables(nr, nq, L)
+        np.testing.assert_array_equal(_pwfourier.block(T, nr, nq), f1 * T.ravel().take(i1) + f2 * T.ravel().take(i2))
+
+
 def test_adaptive_stability_gives_the_verdicts_of_every_point(p):
     """The adaptive Hill evaluation locates every change of stability that evaluating every point finds."""
     cases = [(dl.DuffingOscillator(gamma=1.0, F=0.3), dict(omega_bar=(0.5, 2.5), harmonics=3, step=0.02)),
