@@ -49,7 +49,9 @@ def crossed_multiplier(before: ArrayLike | None, after: ArrayLike | None) -> com
     opposite sides of the circle, the multiplier of ``after`` nearest the circle is returned. It is the
     one that crossed even where another multiplier lies nearer the circle without crossing it (a
     lightly damped mode). Without such a pair (one side missing, or the points too far apart to
-    pair), the multiplier nearest the circle of the side given, ``after`` first.
+    pair), the multiplier nearest the circle of the side given, ``after`` first. Of a complex pair
+    (the multipliers of a real system come in conjugates, which cross together) the member with the
+    non-negative imaginary part is returned, whichever of the two the rounding puts nearer the circle.
 
     Parameters
     ----------
@@ -77,7 +79,8 @@ def crossed_multiplier(before: ArrayLike | None, after: ArrayLike | None) -> com
         pair = b[np.argmin(np.abs(a[:, None] - b[None, :]), axis=1)]
         crossed = (np.abs(a) >= r) != (np.abs(pair) >= r)
         cand = a[crossed] if crossed.any() else a
-    return complex(cand[np.argmin(np.abs(np.abs(cand) - r))])
+    mu = complex(cand[np.argmin(np.abs(np.abs(cand) - r))])
+    return complex(mu.real, abs(mu.imag))
 
 
 def crossing_kind(multiplier: complex, tol: float = 0.1) -> str:

@@ -30,6 +30,71 @@ def test_fft_forms_of_the_transforms_equal_the_products():
         np.testing.assert_allclose(hb._analysis(x), x @ hb.P.T, rtol=0, atol=1e-13)
 
 
+def _residual_by_numpy(hb, z, w, amp):
+    """The harmonic balance residual and Jacobian written out with NumPy's transforms (the reference of
+    the compiled pass): samples of every element's deflection, its law, the DFT back."""
+    from driveline import _kernels, _pwfourier
+
+    W = hb.Omega(w)
+    L = hb._LK + W * hb._LC + W * W * hb._LM
+    R, J = L @ z - hb.F_mean - amp * hb.F_harm, L.copy()
+    Zw = hb._Del @ z.reshape(hb.ndof, hb.nc)
+    for e, (kind, kp) in enumerate(hb._kernels):
+        g, dg = _kernels.evaluate(kind, kp, Zw[e] @ hb.E.T)
+        force = hb.P @ (hb._kel[e] * g)
+        B = hb.P @ ((hb._kel[e] * dg)[:, None] * hb.E)
+        np.testing.assert_allclose(_pwfourier.block((hb._CS @ (hb._kel[e] * dg)).reshape(2, hb.nc), hb.N, hb.N), B,
+                                   rtol=0, atol=1e-12 * np.abs(B).max())
+        for i in range(hb.ndof):
+            R[i * hb.nc:(i + 1) * hb.nc] += hb._Del[e, i] * force
+            for j in range(hb.ndof):
+                J[i * hb.nc:(i + 1) * hb.nc, j * hb.nc:(j + 1) * hb.nc] += hb._Del[e, i] * hb._Del[e, j] * B
+    dw = (hb._LC @ z + 2 * W * (hb._LM @ z)) * hb.system.omega_ref / hb.nu
+    return R, J, dw
+
+
+def _two_stops():
+    """Two discs on shafts, a smoothed clearance on the second and a one-sided contact between them (two
+    elements, one of them on a relative motion)."""
+    a = dl.Assembly("two stops", (dl.Inertia("a", 1.0), dl.Inertia("b", 0.5)), 1.0,
+                    shafts=(dl.Shaft("s1", ("a", None), 1.0, 0.05), dl.Shaft("s2", ("a", "b"), 2.0, 0.02)),
+                    clearances=(dl.Clearance("stop", ("b", None), 40.0, dl.ModelI(0.1, 200.0)),),
+                    contacts=(dl.Contact("gap", ("a", "b"), 10.0, dl.OneSidedContact(0.1, 1)),),
+                    loads=(dl.Load("a", 0.0, {1: 0.3}),))
+    s = a.build()
+    assert len(s.elements) == 2
+    return s
+
+
+@pytest.mark.parametrize("make, N, n_time", [
+    (lambda p: dl.Driveline(p), 6, None), (lambda p: dl.Driveline(p, dl.ModelI), 8, 256),
+    (lambda p: dl.Driveline(p, dl.ModelII), 12, None), (lambda p: _two_stops(), 4, 64),
+    (lambda p: dl.DuffingOscillator(gamma=2.0), 5, 32)])
+def test_the_compiled_residual_is_the_numpy_one_to_rounding(p, make, N, n_time):
+    """The compiled AFT pass and assembly (driveline.hbm._compiled: aft_sampled, hb_residual) give the residual,
+    its Jacobian and its frequency derivative that the NumPy transforms give, to rounding."""
+    sys_ = make(p)
+    hb = hbm.HarmonicBalance(sys_, N, n_time=n_time, aft="sampled")
+    z = np.random.default_rng(N).standard_normal(hb.size) * hb.scale
+    for w, amp in ((0.9, 1.0), (1.2, 0.4)):
+        R, J, dw, da = hb.residual(z, w, amp)
+        Rr, Jr, dwr = _residual_by_numpy(hb, z, w, amp)
+        for a, b in ((R, Rr), (J, Jr), (dw, dwr)):
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(b).max())
+        np.testing.assert_array_equal(da, -hb.F_harm)
+        np.testing.assert_array_equal(hb.residual(z, w, amp, False)[0], R)
+
+
+def test_a_linear_system_has_the_linear_residual(linear2):
+    hb = hbm.HarmonicBalance(linear2, 3)
+    z = np.random.default_rng(0).standard_normal(hb.size)
+    W = hb.Omega(1.1)
+    R, J, dw, _ = hb.residual(z, 1.1, 0.5)
+    L = hb._LK + W * hb._LC + W * W * hb._LM
+    np.testing.assert_allclose(R, L @ z - hb.F_mean - 0.5 * hb.F_harm, rtol=0, atol=1e-13 * np.abs(R).max())
+    np.testing.assert_allclose(J, L, rtol=0, atol=1e-14 * np.abs(L).max())
+
+
 def test_the_compiled_block_is_numpys_gather_to_the_bit():
     from driveline import _pwfourier
 
@@ -329,6 +394,11 @@ def test_the_crossed_multiplier_is_the_one_that_changed_side_not_the_nearest_to_
     assert crossed_multiplier([0.5, r + 0.1], [0.5, r + 0.2]) == r + 0.2
     with pytest.raises(ValueError, match="needs the multipliers of at least one point"):
         crossed_multiplier(None, [])
+    # of a crossing pair, the member above the real axis, in either order and whichever rounds nearer
+    pair = [1.2 * np.exp(-1.4j) * (1 + 1e-15), 1.2 * np.exp(1.4j)]
+    for after in (pair, pair[::-1]):
+        m = crossed_multiplier([0.9 * np.exp(1.4j), 0.9 * np.exp(-1.4j)], after)
+        assert m.imag > 0 and np.angle(m) == pytest.approx(1.4)
 
 
 @pytest.mark.parametrize("aft, n_time", [("sampled", 4096), ("exact", 64)])

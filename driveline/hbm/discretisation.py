@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 from .. import _kernels, _pwfourier, linear
 from .. import _validate as _v
 from ..system import MechanicalSystem
+from . import _compiled
 
 __all__ = ["HarmonicBalance", "default_n_time", "coefficients_of_samples", "AFT", "piecewise_linear"]
 
@@ -215,9 +216,10 @@ class HarmonicBalance:
                          (e.law.kernel for e in system.elements)]
         # the laws' pieces, checked once (continuity, shapes) for the exact projection
         self._pieces = [_pwfourier._law(*e.law.pieces()) for e in system.elements] if self.aft == "exact" else []
-        self._nl_dofs = tuple(system.nonlinear_dofs)
-        self._blocks = [(i, j) for i in self._nl_dofs for j in self._nl_dofs
-                        if np.any(self._Del[:, i] * self._Del[:, j])]
+        # the compiled residual's operands when there is no element, or no Jacobian to assemble
+        self._Del = np.ascontiguousarray(self._Del.reshape(-1, self.ndof))
+        self._no_forces = np.zeros((self._Del.shape[0], self.nc))
+        self._no_blocks = np.zeros((self._Del.shape[0], self.nc, self.nc))
         # Hill's method: the constant parts of its quadratic eigenproblem
         self._MinvI = np.kron(np.linalg.inv(M), eye)
         self._CI = np.kron(C, eye)
@@ -257,6 +259,12 @@ class HarmonicBalance:
         m = np.arange(2 * self.N + 1)
         return np.vstack([np.cos(np.outer(m, tau)), np.sin(np.outer(m, tau))]) / self.n_time
 
+    @functools.cached_property
+    def _aft_weights(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """The compiled AFT's operands (:func:`driveline.hbm._compiled.aft_sampled`), contiguous: ``E``
+        transposed, ``P`` and ``_CS``."""
+        return tuple(np.ascontiguousarray(a) for a in (self.E.T, self.P, self._CS))
+
     #: above this size (nc * n_time) the FFT forms of synthesis and analysis beat the products
     _FFT_TRANSFORM = 65536
 
@@ -293,7 +301,7 @@ class HarmonicBalance:
         return _pwfourier.block(T.reshape(2, 2 * self.N + 1), self.N, self.N)
 
     def element_projection(self, z: NDArray[np.float64], jacobian: bool = True
-                           ) -> tuple[NDArray[np.float64], list[NDArray[np.float64]] | None, list]:
+                           ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, list]:
         """The coefficients of every element's force and, with ``jacobian``, their derivatives.
 
         Parameters
@@ -306,8 +314,8 @@ class HarmonicBalance:
         -------
         forces : ndarray, shape (n_elements, 2N+1)
             Coefficients of ``k_e g_e(w_e(t))`` [force units].
-        blocks : list of ndarray (2N+1, 2N+1), or None
-            ``d forces[e] / d (coefficients of w_e)``.
+        blocks : ndarray, shape (n_elements, 2N+1, 2N+1), or None
+            ``blocks[e] = d forces[e] / d (coefficients of w_e)``.
         projections : list
             The exact projections (``driveline._pwfourier.PiecewiseProjection``: crossings,
             grazing) of each element, empty for the sampled AFT.
@@ -315,23 +323,36 @@ class HarmonicBalance:
         Zw = self._Del @ z.reshape(self.ndof, self.nc)
         if self.aft == "exact":
             forces = np.empty_like(Zw)
-            blocks: list | None = [] if jacobian else None
+            blocks = np.empty((len(self._pieces), self.nc, self.nc)) if jacobian else None
             projections = []
             for e, (b, s, o) in enumerate(self._pieces):
                 pr = _pwfourier._project(np.ascontiguousarray(Zw[e]), self.N, b, s, o, self.N, 1e-9)
                 projections.append(pr)
                 forces[e] = self._kel[e] * pr.force
-                if jacobian:
-                    blocks.append(self._kel[e] * _pwfourier.block(pr.sums, self.N, self.N))
+                if blocks is not None:
+                    blocks[e] = self._kel[e] * _pwfourier.block(pr.sums, self.N, self.N)
             return forces, blocks, projections
-        # the deflections at the samples, the laws there, projected back (AFT)
+        # the deflections at the samples, the laws there, projected back (AFT): one compiled pass per
+        # element while the products are the cheaper transform, else by FFT
+        if self.nc * self.n_time <= self._FFT_TRANSFORM:
+            n_el = len(self._kernels)
+            forces = np.empty((n_el, self.nc))
+            sums = np.empty((n_el, 2 * self.nc))
+            ET, P, CS = self._aft_weights
+            for e, (kind, kp) in enumerate(self._kernels):
+                _compiled.aft_sampled(kind, kp, self._kel[e], Zw[e], ET, P, CS, forces[e], sums[e], jacobian)
+            blocks = np.empty((n_el, self.nc, self.nc)) if jacobian else None
+            if blocks is not None:
+                for e in range(n_el):
+                    blocks[e] = _pwfourier.block(sums[e].reshape(2, self.nc), self.N, self.N)
+            return forces, blocks, []
         Wd = self._synthesis(Zw)
         g = np.empty_like(Wd)
         dg = np.empty_like(Wd)
         for e, (kind, kp) in enumerate(self._kernels):
             _kernels._evaluate(kind, kp, Wd[e], g[e], dg[e])
         forces = self._analysis(self._kel[:, None] * g)
-        blocks = [self._product_block(self._kel[e] * dg[e]) for e in range(len(self._kernels))] \
+        blocks = np.stack([self._product_block(self._kel[e] * dg[e]) for e in range(len(self._kernels))]) \
             if jacobian else None
         return forces, blocks, []
 
@@ -398,31 +419,17 @@ class HarmonicBalance:
         dR_damp : ndarray or None
         """
         W = self.Omega(omega_bar)
-        Cz, Mz = self._LC @ z, self._LM @ z
-        R = self._LK @ z + W * Cz + (W * W) * Mz - self.F_mean - amp * self.F_harm
-        nc = self.nc
-        blocks = None
         if self._kernels:
             forces, blocks, _ = self.element_projection(z, jacobian)
-            fc = self._Del.T @ forces
-            for i in self._nl_dofs:
-                R[i * nc:(i + 1) * nc] += fc[i]
+            if blocks is None:
+                blocks = self._no_blocks
+        else:
+            forces, blocks = self._no_forces, self._no_blocks
+        R, J, dR = _compiled.hb_residual(z, W, amp, self._LK, self._LC, self._LM, self.F_mean, self.F_harm,
+                                        self._Del, forces, blocks, jacobian)
         if not jacobian:
             return R, None, None, None
-        # LK + W LC + W^2 LM, in place: the same sums in the same order as the expression (an IEEE
-        # sum is commutative, so (W LC) + LK is LK + (W LC) to the bit), without its temporaries
-        J = W * self._LC
-        J += self._LK
-        J += (W * W) * self._LM
-        if self._kernels:
-            for i, j in self._blocks:
-                Jij = J[i * nc:(i + 1) * nc, j * nc:(j + 1) * nc]
-                for e, B in enumerate(blocks):
-                    f = self._Del[e, i] * self._Del[e, j]
-                    if f != 0.0:
-                        Jij += f * B
-        dW = self.system.omega_ref / self.nu
-        return R, J, (Cz + 2.0 * W * Mz) * dW, -self.F_harm
+        return R, J, dR * (self.system.omega_ref / self.nu), -self.F_harm
 
     # -- scaled problem used by Newton and the continuation ---------------------
     def scaled(self, omega_bar: float | None = None, amp: float | None = None):
