@@ -85,6 +85,17 @@ def test_the_compiled_residual_is_the_numpy_one_to_rounding(p, make, N, n_time):
         np.testing.assert_array_equal(hb.residual(z, w, amp, False)[0], R)
 
 
+def test_the_residual_takes_integer_coefficients_and_numbers(p):
+    """The compiled assembly is given floats: integer coefficients, frequency and amplitude give the
+    residual of their float values."""
+    hb = hbm.HarmonicBalance(dl.Driveline(p), 2)
+    z = np.arange(hb.size) % 3 - 1
+    R, J, dw, _ = hb.residual(z, 1, 1)
+    R2, J2, dw2, _ = hb.residual(z.astype(float), 1.0, 1.0)
+    for a, b in ((R, R2), (J, J2), (dw, dw2)):
+        np.testing.assert_array_equal(a, b)
+
+
 def test_a_linear_system_has_the_linear_residual(linear2):
     hb = hbm.HarmonicBalance(linear2, 3)
     z = np.random.default_rng(0).standard_normal(hb.size)

@@ -418,7 +418,9 @@ class HarmonicBalance:
         dR_domega_bar : ndarray or None
         dR_damp : ndarray or None
         """
-        W = self.Omega(omega_bar)
+        # the compiled assembly takes float arrays and numbers (an integer z would not type)
+        z = np.asarray(z, dtype=np.float64)
+        W, amp = float(self.Omega(omega_bar)), float(amp)
         if self._kernels:
             forces, blocks, _ = self.element_projection(z, jacobian)
             if blocks is None:
