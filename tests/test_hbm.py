@@ -96,6 +96,54 @@ def test_the_residual_takes_integer_coefficients_and_numbers(p):
         np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.parametrize("law, N", [(dl.ExactBacklash, 6), (None, 6)])
+def test_the_last_projection_is_reused_for_the_same_coefficients_only(p, law, N, monkeypatch):
+    """The residual and the grazing at the coefficients just evaluated reuse their projection
+    (HarmonicBalance._projection); other coefficients are projected anew; every answer is the one
+    of a discretisation that remembers nothing, to the bit."""
+    sys_ = dl.Driveline(p) if law is None else dl.Driveline(p, law)
+    hb, fresh = hbm.HarmonicBalance(sys_, N), hbm.HarmonicBalance(sys_, N)
+    z = hbm.solve(sys_, 0.9, N, stability=False).coefficients.ravel()
+    calls = []
+    real = hbm.HarmonicBalance.element_projection
+    monkeypatch.setattr(hbm.HarmonicBalance, "element_projection",
+                        lambda self, zz, jacobian=True: calls.append(jacobian) or real(self, zz, jacobian))
+    for zz in (z, z * (1 + 1e-9)):
+        calls.clear()
+        R0 = hb.residual(zz, 0.9, jacobian=False)[0]     # forces only
+        R, J, dw, _ = hb.residual(zz.copy(), 1.1)       # the Jacobian too: from the sums (exact) or a new pass
+        R1 = hb.residual(zz, 0.9, jacobian=False)[0]
+        g = hb.grazing(zz)
+        assert calls == ([False] if hb.aft == "exact" else [False, True])
+        fresh._last = None
+        np.testing.assert_array_equal(R0, fresh.residual(zz, 0.9, jacobian=False)[0])
+        np.testing.assert_array_equal(R1, R0)
+        fresh._last = None
+        for a, b in zip((R, J, dw), fresh.residual(zz, 1.1)[:3]):
+            np.testing.assert_array_equal(a, b)
+        fresh._last = None
+        assert g == fresh.grazing(zz)
+
+
+def test_sweeps_that_reuse_projections_are_those_that_do_not(p, monkeypatch):
+    """A sweep of the exact projection with its step control and of the sampled AFT, by arclength and by
+    natural steps, is the same to the bit when every residual is projected anew."""
+    runs = [(dl.Driveline(p, dl.ExactBacklash), dict(harmonics=8, omega_bar=(0.8, 1.1), stability=False)),
+            (dl.Driveline(p), dict(harmonics=6, omega_bar=(0.8, 1.1))),
+            (dl.Driveline(p), dict(harmonics=6, omega_bar=(0.5, 0.8), method="natural", step=0.01,
+                                   stability=False))]
+    memo = [hbm.sweep(s, **kw) for s, kw in runs]
+    monkeypatch.setattr(hbm.HarmonicBalance, "_projection",
+                        lambda self, z, jacobian: self.element_projection(z, jacobian))
+    anew = [hbm.sweep(s, **kw) for s, kw in runs]
+    for a, b in zip(memo, anew):
+        assert len(a.points) == len(b.points) > 10
+        for qa, qb in zip(a.points, b.points):
+            np.testing.assert_array_equal(qa.coefficients, qb.coefficients)
+            assert (qa.omega_bar, qa.residual, qa.grazing, qa.iterations, qa.stable) == \
+                   (qb.omega_bar, qb.residual, qb.grazing, qb.iterations, qb.stable)
+
+
 def test_a_linear_system_has_the_linear_residual(linear2):
     hb = hbm.HarmonicBalance(linear2, 3)
     z = np.random.default_rng(0).standard_normal(hb.size)

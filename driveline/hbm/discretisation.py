@@ -220,6 +220,8 @@ class HarmonicBalance:
         self._Del = np.ascontiguousarray(self._Del.reshape(-1, self.ndof))
         self._no_forces = np.zeros((self._Del.shape[0], self.nc))
         self._no_blocks = np.zeros((self._Del.shape[0], self.nc, self.nc))
+        # the last element projection (:meth:`_projection`): coefficients' bytes, forces, blocks, projections
+        self._last: tuple[bytes, NDArray, NDArray | None, list] | None = None
         # Hill's method: the constant parts of its quadratic eigenproblem
         self._MinvI = np.kron(np.linalg.inv(M), eye)
         self._CI = np.kron(C, eye)
@@ -323,15 +325,12 @@ class HarmonicBalance:
         Zw = self._Del @ z.reshape(self.ndof, self.nc)
         if self.aft == "exact":
             forces = np.empty_like(Zw)
-            blocks = np.empty((len(self._pieces), self.nc, self.nc)) if jacobian else None
             projections = []
             for e, (b, s, o) in enumerate(self._pieces):
                 pr = _pwfourier._project(np.ascontiguousarray(Zw[e]), self.N, b, s, o, self.N, 1e-9)
                 projections.append(pr)
                 forces[e] = self._kel[e] * pr.force
-                if blocks is not None:
-                    blocks[e] = self._kel[e] * _pwfourier.block(pr.sums, self.N, self.N)
-            return forces, blocks, projections
+            return forces, self._exact_blocks(projections) if jacobian else None, projections
         # the deflections at the samples, the laws there, projected back (AFT): one compiled pass per
         # element while the products are the cheaper transform, else by FFT
         if self.nc * self.n_time <= self._FFT_TRANSFORM:
@@ -356,6 +355,35 @@ class HarmonicBalance:
             if jacobian else None
         return forces, blocks, []
 
+    def _exact_blocks(self, projections: list) -> NDArray[np.float64]:
+        """The exact projections' blocks (``k_e B(s_e)`` of each element's stiffness sums)."""
+        blocks = np.empty((len(projections), self.nc, self.nc))
+        for e, pr in enumerate(projections):
+            blocks[e] = self._kel[e] * _pwfourier.block(pr.sums, self.N, self.N)
+        return blocks
+
+    def _projection(self, z: NDArray[np.float64], jacobian: bool
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, list]:
+        """:meth:`element_projection` of ``z``, the last one remembered: a solver evaluates the residual
+        at the point it accepts, then its result (the residual's norm, the grazing) and the sweep's step
+        control ask for the same coefficients again. The projections depend on ``z`` alone (not on the
+        frequency), so an equal ``z`` (the same bytes) gets the same arrays, computed once; the exact
+        projection's blocks come from its stiffness sums when a Jacobian is asked for later. Internal:
+        the arrays are shared, and only the residual and :meth:`grazing` read them."""
+        key = z.tobytes()
+        last = self._last
+        if last is not None and last[0] == key:
+            forces, blocks, projections = last[1], last[2], last[3]
+            if not jacobian or blocks is not None:
+                return forces, blocks, projections
+            if self.aft == "exact":
+                blocks = self._exact_blocks(projections)
+                self._last = (key, forces, blocks, projections)
+                return forces, blocks, projections
+        out = self.element_projection(z, jacobian)
+        self._last = (key, *out)
+        return out
+
     def grazing(self, z: NDArray[np.float64]) -> dict[str, float | bool] | None:
         """How near the solution ``z`` is to a tangential contact, by the exact projection.
 
@@ -370,7 +398,7 @@ class HarmonicBalance:
         """
         if self.aft != "exact":
             return None
-        _, _, prs = self.element_projection(z, jacobian=False)
+        _, _, prs = self._projection(np.asarray(z, dtype=np.float64), jacobian=False)
         return {"grazing": any(p.grazing for p in prs), "min_rate": min(p.min_rate for p in prs),
                 "near_miss": min(p.near_miss for p in prs), "min_depth": min(p.min_depth for p in prs)}
 
@@ -422,7 +450,7 @@ class HarmonicBalance:
         z = np.asarray(z, dtype=np.float64)
         W, amp = float(self.Omega(omega_bar)), float(amp)
         if self._kernels:
-            forces, blocks, _ = self.element_projection(z, jacobian)
+            forces, blocks, _ = self._projection(z, jacobian)
             if blocks is None:
                 blocks = self._no_blocks
         else:

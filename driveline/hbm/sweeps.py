@@ -406,14 +406,26 @@ def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settin
     folds: list[float] = []
     segments: list[int] = []
     start, w_start = first, cfg.start
+    # each point's result is built as the path accepts it, while the residual's last projection is the
+    # one there (HarmonicBalance._projection: computed once); the path's ends after it
+    built: dict[int, HBMResult] = {}
+
+    def collect(path: Any) -> None:
+        i = len(path.u) - 1
+        built[i] = accepted(hb, path.u[i], path.lam[i], path.iters[i], point_settings)
+        return None
+
     while True:
+        built.clear()
         path = pseudo_arclength(
             fun, start.coefficients.ravel() / hb.scale, w_start, (w_start, w1), tol=cfg.tol, h0=cfg.step,
             h_min=cfg.h_min, h_max=cfg.h_max, max_steps=cfg.max_steps, max_iter=cfg.max_iter, target_iter=4,
-            progress=progress, **(dict(step_limit=GrazingStep(hb), max_halvings=4) if hb.aft == "exact" else {}),
+            progress=progress, stop=collect,
+            **(dict(step_limit=GrazingStep(hb), max_halvings=4) if hb.aft == "exact" else {}),
         )
         folds += path.folds
-        pts += [accepted(hb, u, lam, it, point_settings) for u, lam, it in zip(path.u, path.lam, path.iters)]
+        pts += [built[i] if i in built else accepted(hb, u, lam, it, point_settings)
+                for i, (u, lam, it) in enumerate(zip(path.u, path.lam, path.iters))]
         segments += [segments[-1] + 1 if segments else 0] * len(path.u)
         if path.reached_end or not cfg.restart or path.status == TURNED_BACK:
             break
