@@ -43,3 +43,20 @@ def test_the_findings_state_only_the_tables_numbers():
                   "2 truncation", "no fold at all", "4.0e-05", "10.4 %", "59 %", "harmonic 88", "N^-1.69",
                   "N = 96", "no N up to 128 keeps it within 10 % (censored)"):
         assert piece in text, piece
+
+
+def test_the_exact_references_hold_every_smaller_series(p):
+    """The pointwise comparison's exact orbit is solved once for every N: the series at a smaller N is the
+    first 2N + 1 coefficients of the one kept, to the bit, and the peaks are the orbit's."""
+    import driveline as dl
+    from driveline import exact, hbm
+    from driveline.studies.unsmoothed import _exact_references
+
+    (ref,) = _exact_references(p, (1.0,), 12)
+    sys_ = dl.Driveline(p, dl.ExactBacklash)
+    orbit = exact.steady_state(sys_, 1.0, y0=exact.steady_state(sys_, 1.0).y0)
+    _, X, _ = orbit.samples(8192)
+    assert ref["series"].shape == (sys_.ndof, 25)
+    for N in (1, 6, 8, 12):
+        np.testing.assert_array_equal(ref["series"][:, :2 * N + 1], hbm.coefficients_of_samples(X, N))
+    assert ref["stats"] == orbit.stats()

@@ -132,25 +132,38 @@ def _sweep_task(params: DrivelineParams, N: int, model: str) -> dict[str, Any]:
     return default_sweep(params, N, model)
 
 
+def _exact_references(params: DrivelineParams, grid: tuple[float, ...], harmonics: int) -> list[dict[str, Any]]:
+    """The exact orbit at each frequency of the grid, as the pointwise comparison needs it: its truncated
+    Fourier series up to ``harmonics`` (from 8192 samples; the series at a smaller N is its first 2N + 1
+    coefficients) and its peaks. Each orbit is found from the exact steady state's start and solved
+    once more from its own state, the reference of every N."""
+    sys_ = Driveline(params, ExactBacklash)
+    out = []
+    for w in grid:
+        y0 = require(exact.steady_state(sys_, w), f"the exact orbit at {w}").y0
+        ex_pt = require(exact.steady_state(sys_, w, y0=y0), f"the exact orbit at {w}")
+        _, X, _ = ex_pt.samples(8192)
+        out.append({"series": hbm.coefficients_of_samples(X, harmonics), "stats": ex_pt.stats()})
+    return out
+
+
 def _pointwise_task(params: DrivelineParams, grid: tuple[float, ...], N: int, smaller: int | None,
-                    exact_y0: list) -> list[dict[str, Any]]:
-    """The analytical HBM with N harmonics at each frequency of the grid, from the exact orbit's series;
-    failing that, from the solution with ``smaller`` harmonics at the same frequency (itself from the
-    exact series), padded."""
+                    references: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The analytical HBM with N harmonics at each frequency of the grid, from the exact orbit's series
+    (:func:`_exact_references`); failing that, from the solution with ``smaller`` harmonics at the same
+    frequency (itself from the exact series), padded."""
     sys_ = Driveline(params, ExactBacklash)
     h = 0.5 * params.b
     rows = []
-    for w, y0 in zip(grid, exact_y0):
-        ex_pt = require(exact.steady_state(sys_, w, y0=y0), f"the exact orbit at {w}")
-        _, X, _ = ex_pt.samples(8192)
-        st_e = ex_pt.stats()
+    for w, ref in zip(grid, references):
+        series, st_e = ref["series"], ref["stats"]
         f_scale = max(abs(st_e["force_max"]), abs(st_e["force_min"]))
         t0 = time.perf_counter()
-        sol = hbm.solve(sys_, w, N, guess=hbm.coefficients_of_samples(X, N), homotopy=False, stability=False,
+        sol = hbm.solve(sys_, w, N, guess=series[:, :2 * N + 1], homotopy=False, stability=False,
                         max_iter=60)
         route = "exact series"
         if not sol.success and smaller is not None:
-            prev = hbm.solve(sys_, w, smaller, guess=hbm.coefficients_of_samples(X, smaller), homotopy=False,
+            prev = hbm.solve(sys_, w, smaller, guess=series[:, :2 * smaller + 1], homotopy=False,
                              stability=False, max_iter=60)
             if prev.success:
                 Z = np.zeros((sys_.ndof, 2 * N + 1))
@@ -255,13 +268,13 @@ def hbm_without_smoothing(params: DrivelineParams | None = None,
         :meth:`~driveline.studies.Study.write`), its claims and its settings.
     """
     p = paper_params(params)
-    sys_ex = Driveline(p, ExactBacklash)
-    exact_y0 = [require(exact.steady_state(sys_ex, w), f"the exact orbit at {w}").y0 for w in grid]
     hs = sorted(harmonics)
+    # the exact orbits at the grid, found once for every N
+    references = _exact_references(p, tuple(grid), hs[-1])
     tasks = [("exact", p), ("window", p, window_harmonics, window)]
     tasks += [("sweep", p, N, "unsmoothed") for N in sweep_harmonics]
     tasks += [("sweep", p, N, "Model III") for N in fold_harmonics]
-    tasks += [("points", p, tuple(grid), N, hs[i - 1] if i else None, exact_y0) for i, N in enumerate(hs)]
+    tasks += [("points", p, tuple(grid), N, hs[i - 1] if i else None, references) for i, N in enumerate(hs)]
     # the dearest first (the exact branch, the large-N window, the large-N sweeps), so the pool stays busy
     cost = [90.0, 40.0] + [0.1 * N ** 1.6 for N in sweep_harmonics] + [0.3 * N for N in fold_harmonics]
     cost += [0.01 * len(grid) * N for N in hs]
