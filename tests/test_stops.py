@@ -178,6 +178,13 @@ def test_the_stop_tests_from_the_maps_cell_are_the_stop_tests_of_their_own_run(p
     cell = procedure_cell(p, "I", 8, BASE)
     assert procedure_cell(p, "I", 8, BASE)["seconds"] == cell["seconds"]   # read back, not computed again
     assert (tmp_path / JOURNAL).read_text().count("procedure_cell-") == 1
+    # another name of the same sweep at N = 8 (the base's 64 N samples are 512) is the same computation
+    same = next(q for q in PROCEDURES if q.label == "512 samples")
+    assert procedure_cell(p, "I", 8, same)["seconds"] == cell["seconds"]
+    assert (tmp_path / JOURNAL).read_text().count("procedure_cell-") == 1
+    # ... but not at N = 10, where the base's samples are 1024
+    assert procedure_cell(p, "I", 10, same)["n_time"] == 512 != procedure_cell(p, "I", 10, BASE)["n_time"]
+    assert (tmp_path / JOURNAL).read_text().count("procedure_cell-") == 3
     assert not cell["accomplished"] and cell["stop"].omega_bar == pytest.approx(0.855)
     cell = pickle.loads(pickle.dumps(cell))
     r = stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell=cell)
@@ -191,3 +198,21 @@ def test_the_stop_tests_from_the_maps_cell_are_the_stop_tests_of_their_own_run(p
         with pytest.raises(ValueError, match="cell must be a mapping with the keys 'accomplished', 'last' and "
                                              "'stop'"):
             stops.stop_tests(dl.Driveline(p, dl.ModelI), 8, BASE, cell=bad)
+
+
+def test_two_names_of_one_sweep_have_one_stop_tested_once(p, monkeypatch):
+    from types import SimpleNamespace
+
+    # the base's 64 N samples are 512 at N = 8: the stop is tested once and its row carries each name
+    monkeypatch.setenv("DRIVELINE_CACHE", "0")
+    same = next(q for q in PROCEDURES if q.label == "512 samples")
+    calls = []
+    real = stops.stop_tests
+    monkeypatch.setattr(stops, "stop_tests", lambda *a, **k: calls.append(a[2]) or real(*a, **k))
+    # without the exact branch (its columns NaN): the test is of the stops, not of the branch
+    monkeypatch.setattr(stops, "exact_branch", lambda params: SimpleNamespace(grazing=None, folds=None))
+    df = stops.stop_mechanisms.uncached(p, procedures=(BASE, same), variants=("I",), harmonics=(8,), workers=1)
+    assert len(calls) == 1 and calls[0] == BASE.settings_at(8) == same.settings_at(8)
+    assert list(df["procedure"]) == [BASE.label, same.label] and list(df["family"]) == ["base", "samples"]
+    a, b = (df.drop(columns=["family", "procedure"]).iloc[i] for i in (0, 1))
+    pd.testing.assert_series_equal(a, b, check_names=False)

@@ -83,6 +83,12 @@ class Procedure:
     def samples(self, harmonics: int) -> int:
         return default_n_time(harmonics) if self.n_time is None else self.n_time
 
+    def settings_at(self, harmonics: int) -> "Procedure":
+        """The procedure as it sweeps at N = ``harmonics``, without its names: its samples stated
+        (``n_time``), ``family`` and ``label`` empty. Two procedures of the grid that sweep alike at
+        that N (the base's 64 N samples and "512 samples" at N = 8) give the same one."""
+        return replace(self, family="", label="", n_time=self.samples(harmonics))
+
     def sweep(self, system: Driveline, harmonics: int) -> hbm.HBMSweep:
         """The sweep of this procedure (no stability: the verdict does not need it)."""
         if self.method == "natural":
@@ -235,10 +241,10 @@ def _variant(params: DrivelineParams, variant: str, harmonics: int) -> Driveline
     return Driveline(params, MODELS[variant])
 
 
-@cached
 def procedure_cell(params: DrivelineParams, variant: str, harmonics: int, proc: Procedure) -> dict[str, Any]:
     """One cell of the procedure map: the verdict of ``proc`` on a model variant at N, with where its
-    sweep ended, computed once per build and shared through the results cache.
+    sweep ended, computed once per build and shared through the results cache, keyed by what the
+    procedure does at that N (:meth:`Procedure.settings_at`): two names of one sweep are one computation.
 
     The map (:func:`procedure_map`, behind Table 3) and the stop tests of the why chapter
     (:func:`~driveline.studies.stops.stop_mechanisms`) both need it: the stop tests start from the
@@ -262,6 +268,12 @@ def procedure_cell(params: DrivelineParams, variant: str, harmonics: int, proc: 
         :class:`~driveline.hbm.HBMResult`, or None) and ``stop`` (its first failure that was not
         recovered, a :class:`~driveline.response.Failure`, or None).
     """
+    return _procedure_cell(params, variant, harmonics, proc.settings_at(harmonics))
+
+
+@cached
+def _procedure_cell(params: DrivelineParams, variant: str, harmonics: int, proc: Procedure) -> dict[str, Any]:
+    """:func:`procedure_cell` of a procedure without names (:meth:`Procedure.settings_at`)."""
     v = proc.verdict(_variant(params, variant, harmonics), harmonics)
     v["last"], v["stop"] = sweep_end(v.pop("sweep"))
     return v

@@ -535,11 +535,22 @@ def stop_mechanisms(params: DrivelineParams | None = None, procedures: tuple[Pro
             raise ValueError(f"variants must be model keys ({', '.join(MODELS)}), got {m!r}")
     br = exact_branch(p)   # the exact branch's grazings and folds (shared, cached)
     exact_grazing, exact_folds = br.grazing, br.folds
-    tasks = [(p, m, N, q, exact_grazing, exact_folds) for q in procedures for m in variants for N in harmonics]
+    cells = [(m, N, q) for q in procedures for m in variants for N in harmonics]
+    # two procedures that sweep alike at an N (the base's 64 N samples and "512 samples" at N = 8) have
+    # one stop: it is tested once, and its row is given each name
+    first: dict[tuple, int] = {}
+    for m, N, q in cells:
+        first.setdefault((m, N, q.settings_at(N)), len(first))
+    tasks = [(p, m, N, q, exact_grazing, exact_folds) for (m, N, q) in first]
     cost = [t[2] * t[3].samples(t[2]) for t in tasks]
     with parallel.local_executor(workers) as ex:
-        rows = parallel.run(_stop_task, tasks, ex, cost=cost)
-    return pd.DataFrame([r for r in rows if r is not None])
+        found = parallel.run(_stop_task, tasks, ex, cost=cost)
+    rows = []
+    for m, N, q in cells:
+        r = found[first[(m, N, q.settings_at(N))]]
+        if r is not None:
+            rows.append({**r, "family": q.family, "procedure": q.label})
+    return pd.DataFrame(rows)
 
 
 def summary(stops: pd.DataFrame) -> pd.DataFrame:
