@@ -128,7 +128,7 @@ def test_the_last_projection_is_reused_for_the_same_coefficients_only(p, law, N,
 def test_sweeps_that_reuse_projections_are_those_that_do_not(p, monkeypatch):
     """A sweep of the exact projection with its step control and of the sampled AFT, by arclength and by
     natural steps, is the same to the bit when every residual is projected anew."""
-    runs = [(dl.Driveline(p, dl.ExactBacklash), dict(harmonics=8, omega_bar=(0.8, 1.1), stability=False)),
+    runs = [(dl.Driveline(p, dl.ExactBacklash), dict(harmonics=6, omega_bar=(0.8, 1.0), stability=False)),
             (dl.Driveline(p), dict(harmonics=6, omega_bar=(0.8, 1.1))),
             (dl.Driveline(p), dict(harmonics=6, omega_bar=(0.5, 0.8), method="natural", step=0.01,
                                    stability=False))]

@@ -60,3 +60,19 @@ def test_the_exact_references_hold_every_smaller_series(p):
     for N in (1, 6, 8, 12):
         np.testing.assert_array_equal(ref["series"][:, :2 * N + 1], hbm.coefficients_of_samples(X, N))
     assert ref["stats"] == orbit.stats()
+
+
+def test_the_pointwise_fallback_starts_from_the_smaller_n_solved_before(p, monkeypatch):
+    """At omega_bar = 0.95 the N = 12 solve from the exact series fails and the one from the N = 8 solution
+    converges: that N = 8 solution is the one the task found just before, not solved again."""
+    from driveline import hbm
+    from driveline.studies.unsmoothed import _exact_references, _pointwise_task
+
+    (ref,) = _exact_references(p, (0.95,), 12)
+    calls = []
+    real = hbm.solve
+    monkeypatch.setattr(hbm, "solve", lambda *a, **k: calls.append(a[2]) or real(*a, **k))
+    rows = _pointwise_task(p, 0.95, (8, 12), ref)
+    assert [(r["harmonics"], r["route"], r["success"]) for r in rows] == [(8, "exact series", True),
+                                                                          (12, "smaller N", True)]
+    assert calls == [8, 12, 12]

@@ -147,30 +147,30 @@ def _exact_references(params: DrivelineParams, grid: tuple[float, ...], harmonic
     return out
 
 
-def _pointwise_task(params: DrivelineParams, grid: tuple[float, ...], N: int, smaller: int | None,
-                    references: list[dict[str, Any]]) -> list[dict[str, Any]]:
-    """The analytical HBM with N harmonics at each frequency of the grid, from the exact orbit's series
-    (:func:`_exact_references`); failing that, from the solution with ``smaller`` harmonics at the same
-    frequency (itself from the exact series), padded."""
+def _pointwise_task(params: DrivelineParams, omega_bar: float, harmonics: tuple[int, ...],
+                    reference: dict[str, Any]) -> list[dict[str, Any]]:
+    """The analytical HBM at one frequency of the grid for every N of ``harmonics`` (ascending), from the
+    exact orbit's series (:func:`_exact_references`); failing that, from the solution with the next
+    smaller N (itself from the exact series: the one solved just before), padded."""
     sys_ = Driveline(params, ExactBacklash)
     h = 0.5 * params.b
+    w = omega_bar
+    series, st_e = reference["series"], reference["stats"]
+    f_scale = max(abs(st_e["force_max"]), abs(st_e["force_min"]))
     rows = []
-    for w, ref in zip(grid, references):
-        series, st_e = ref["series"], ref["stats"]
-        f_scale = max(abs(st_e["force_max"]), abs(st_e["force_min"]))
+    prev = None   # the solution with the next smaller N from the exact series
+    for N in harmonics:
         t0 = time.perf_counter()
-        sol = hbm.solve(sys_, w, N, guess=series[:, :2 * N + 1], homotopy=False, stability=False,
-                        max_iter=60)
+        sol = first = hbm.solve(sys_, w, N, guess=series[:, :2 * N + 1], homotopy=False, stability=False,
+                                max_iter=60)
         route = "exact series"
-        if not sol.success and smaller is not None:
-            prev = hbm.solve(sys_, w, smaller, guess=series[:, :2 * smaller + 1], homotopy=False,
-                             stability=False, max_iter=60)
-            if prev.success:
-                Z = np.zeros((sys_.ndof, 2 * N + 1))
-                m = min(prev.coefficients.shape[1], 2 * N + 1)
-                Z[:, :m] = prev.coefficients[:, :m]
-                sol = hbm.solve(sys_, w, N, guess=Z, homotopy=False, stability=False, max_iter=60)
-                route = "smaller N"
+        if not sol.success and prev is not None and prev.success:
+            Z = np.zeros((sys_.ndof, 2 * N + 1))
+            m = min(prev.coefficients.shape[1], 2 * N + 1)
+            Z[:, :m] = prev.coefficients[:, :m]
+            sol = hbm.solve(sys_, w, N, guess=Z, homotopy=False, stability=False, max_iter=60)
+            route = "smaller N"
+        prev = first
         row = {"omega_bar": w, "harmonics": N, "success": bool(sol.success), "route": route if sol.success else "",
                "iterations": sol.iterations, "grazing": sol.grazing, "seconds": time.perf_counter() - t0}
         if sol.success:
@@ -274,15 +274,17 @@ def hbm_without_smoothing(params: DrivelineParams | None = None,
     tasks = [("exact", p), ("window", p, window_harmonics, window)]
     tasks += [("sweep", p, N, "unsmoothed") for N in sweep_harmonics]
     tasks += [("sweep", p, N, "Model III") for N in fold_harmonics]
-    tasks += [("points", p, tuple(grid), N, hs[i - 1] if i else None, references) for i, N in enumerate(hs)]
+    tasks += [("points", p, w, tuple(hs), ref) for w, ref in zip(grid, references)]
     # the dearest first (the exact branch, the large-N window, the large-N sweeps), so the pool stays busy
     cost = [90.0, 40.0] + [0.1 * N ** 1.6 for N in sweep_harmonics] + [0.3 * N for N in fold_harmonics]
-    cost += [0.01 * len(grid) * N for N in hs]
+    cost += [0.01 * sum(hs)] * len(grid)
     with parallel.local_executor(workers) as ex:
         out = parallel.run(_task, tasks, ex, cost=cost)
     ex_out, win = out[0], out[1]
     sweeps = out[2:2 + len(sweep_harmonics) + len(fold_harmonics)]
-    points = [r for rows in out[2 + len(sweep_harmonics) + len(fold_harmonics):] for r in rows]
+    # the pointwise rows N by N, each over the grid (the tasks are frequency by frequency)
+    per_w = out[2 + len(sweep_harmonics) + len(fold_harmonics):]
+    points = [rows[i] for i in range(len(hs)) for rows in per_w]
     br = ex_out["branch"]
     h = 0.5 * p.b
     # the exact branch
