@@ -133,8 +133,7 @@ def test_sweeps_that_reuse_projections_are_those_that_do_not(p, monkeypatch):
             (dl.Driveline(p), dict(harmonics=6, omega_bar=(0.5, 0.8), method="natural", step=0.01,
                                    stability=False))]
     memo = [hbm.sweep(s, **kw) for s, kw in runs]
-    monkeypatch.setattr(hbm.HarmonicBalance, "_projection",
-                        lambda self, z, jacobian: self.element_projection(z, jacobian))
+    monkeypatch.setattr(hbm.HarmonicBalance, "_remembered", lambda self, key, jacobian: None)
     anew = [hbm.sweep(s, **kw) for s, kw in runs]
     for a, b in zip(memo, anew):
         assert len(a.points) == len(b.points) > 10
@@ -142,6 +141,44 @@ def test_sweeps_that_reuse_projections_are_those_that_do_not(p, monkeypatch):
             np.testing.assert_array_equal(qa.coefficients, qb.coefficients)
             assert (qa.omega_bar, qa.residual, qa.grazing, qa.iterations, qa.stable) == \
                    (qb.omega_bar, qb.residual, qb.grazing, qb.iterations, qb.stable)
+
+
+@pytest.mark.parametrize("make, N, n_time", [
+    (lambda p: dl.Driveline(p), 6, None), (lambda p: dl.Driveline(p, dl.ModelI), 8, 256),
+    (lambda p: dl.Driveline(p.replace(sigma_g=2e-3), dl.ModelII), 12, None), (lambda p: _two_stops(), 4, 64),
+    (lambda p: dl.DuffingOscillator(gamma=2.0), 5, 32)])
+def test_the_fused_scaled_residual_is_the_stepwise_one_to_the_bit(p, make, N, n_time):
+    """The scaled residual of the sampled AFT in one compiled call (HarmonicBalance._scaled_sampled) gives
+    the residual, Jacobian and parameter derivative that the residual's steps give (projection, assembly,
+    scaling), to the bit, in frequency and in amplitude, with and without the Jacobian, at new
+    coefficients and at remembered ones."""
+    sys_ = make(p)
+    fused = hbm.HarmonicBalance(sys_, N, n_time=n_time, aft="sampled")
+    steps = hbm.HarmonicBalance(sys_, N, n_time=n_time, aft="sampled")
+    assert fused._fused is not None
+    steps.__dict__["_fused"] = None           # the residual's own path
+    rng = np.random.default_rng(N)
+    u0 = rng.standard_normal(fused.size)
+    for omega_bar in (None, 0.9):
+        f, g = fused.scaled(omega_bar), steps.scaled(omega_bar)
+        for k in range(6):
+            u, lam = u0 * (1 + 0.5 * k * rng.standard_normal(u0.size)), 0.7 + 0.1 * k
+            for jac in (False, True, True, False):        # a new z, then remembered without and with J
+                a, b = f(u, lam, jac), g(u, lam, jac)
+                for x, y in zip(a, b):
+                    assert (x is None) == (y is None)
+                    if x is not None:
+                        np.testing.assert_array_equal(x, y)
+
+
+def test_the_fused_residual_serves_the_sampled_products_only(p, linear2):
+    """The compiled scaled residual is used for the sampled AFT by products; the exact projection, the
+    FFT forms (nc n_time above 65536) and a system without elements keep the residual's path."""
+    assert hbm.HarmonicBalance(dl.Driveline(p), 8)._fused is not None
+    assert hbm.HarmonicBalance(dl.Driveline(p, dl.ExactBacklash), 8)._fused is None
+    assert hbm.HarmonicBalance(dl.Driveline(p), 12, n_time=4096)._fused is None
+    assert hbm.HarmonicBalance(dl.Driveline(p), 12, n_time=2048)._fused is not None
+    assert hbm.HarmonicBalance(linear2, 3)._fused is None
 
 
 def test_a_linear_system_has_the_linear_residual(linear2):

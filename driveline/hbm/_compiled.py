@@ -1,11 +1,14 @@
-"""The harmonic balance's compiled inner loop: the sampled AFT pass of one element, and the residual's
-assembly from the elements' projections (numba, cached on disk).
+"""The harmonic balance's compiled inner loop: the sampled AFT pass of one element, the residual's
+assembly from the elements' projections, and the sampled AFT's whole scaled residual in one call
+(numba, cached on disk).
 
-Both are the arithmetic of :meth:`~driveline.hbm.discretisation.HarmonicBalance.residual` in one call
+The first two are the arithmetic of :meth:`~driveline.hbm.discretisation.HarmonicBalance.residual` in one call
 each instead of a dozen small array operations: the three transforms of the sampled AFT are BLAS
 products inside the compiled call, the law is :func:`driveline._kernels.backlash` (the one kernel of
 each law), the assembly is loops over the coefficients. The rounding differs from the NumPy expressions
 they replace (the sums are taken in another order); a test checks them against those expressions.
+:func:`scaled_sampled` calls the first two and scales as the Python path does, the same operations in
+the same order: its numbers are that path's to the bit (tested), with one call in place of a dozen.
 """
 
 from __future__ import annotations
@@ -14,8 +17,9 @@ import numpy as np
 from numba import njit
 
 from .._kernels import backlash
+from .._pwfourier import _gather_block
 
-__all__ = ["aft_sampled", "hb_residual"]
+__all__ = ["aft_sampled", "hb_residual", "scaled_sampled"]
 
 
 @njit(cache=True)
@@ -124,3 +128,69 @@ def hb_residual(z, W, amp, LK, LC, LM, F_mean, F_harm, Del, forces, blocks, jaco
     for r in range(n):
         dR[r] = Cz[r] + 2.0 * W * Mz[r]
     return R, J, dR
+
+
+@njit(cache=True)
+def scaled_sampled(project, kinds, kparams, kel, Zw, ET, P, CS, i1, f1, i2, f2, forces, sums, blocks,
+                   z, W, amp, LK, LC, LM, F_mean, F_harm, Del, s, fs, dlam, omega_lam, jacobian):
+    """The scaled residual of the sampled AFT in one compiled call: each element's projection
+    (:func:`aft_sampled`, then its block from the stiffness's sums, :func:`driveline._pwfourier._gather_block`),
+    the assembly (:func:`hb_residual`), and the scaling of
+    :meth:`~driveline.hbm.discretisation.HarmonicBalance.scaled` (``R / fs``, ``J diag(s) / fs``, the
+    parameter derivative ``/ fs``): the same operations in the same order as the Python path they
+    replace, so the same numbers to the bit.
+
+    Parameters
+    ----------
+    project : bool
+        Compute the projections into ``forces``, ``sums`` and (with ``jacobian``) ``blocks``; False: read
+        them (a remembered projection).
+    kinds, kparams, kel
+        Each element's law (kind, four parameters) and stiffness.
+    Zw : ndarray, shape (n_elements, nc)
+        The elements' deflection coefficients (read with ``project``).
+    ET, P, CS
+        The AFT's operands (:func:`aft_sampled`).
+    i1, f1, i2, f2
+        The block's tables (:func:`driveline._pwfourier._block_tables`).
+    forces, sums, blocks
+        The projections (out with ``project``, else in).
+    z, W, amp, LK, LC, LM, F_mean, F_harm, Del, jacobian
+        As in :func:`hb_residual`.
+    s : ndarray
+        The unknowns' scale (``z = u s``).
+    fs : float
+        The residual's scale.
+    dlam : float
+        With ``omega_lam``, d Omega / d omega_bar (the factor on ``dR/dW``).
+    omega_lam : bool
+        The parameter is omega_bar (True) or the forcing's amplitude (False: its derivative is ``-F_harm``).
+
+    Returns
+    -------
+    r, dr_du, dr_dlam : ndarray
+        The scaled residual and its derivatives (empty without ``jacobian``).
+    """
+    if project:
+        for e in range(kinds.size):
+            aft_sampled(kinds[e], kparams[e], kel[e], Zw[e], ET, P, CS, forces[e], sums[e], jacobian)
+            if jacobian:
+                _gather_block(sums[e], i1, f1, i2, f2, blocks[e])
+    R, J, dR = hb_residual(z, W, amp, LK, LC, LM, F_mean, F_harm, Del, forces, blocks, jacobian)
+    n = R.size
+    r = np.empty(n)
+    for i in range(n):
+        r[i] = R[i] / fs
+    if not jacobian:
+        return r, J, dR
+    for i in range(n):
+        for q in range(n):
+            J[i, q] = (J[i, q] * s[q]) / fs
+    d = np.empty(n)
+    if omega_lam:
+        for i in range(n):
+            d[i] = (dR[i] * dlam) / fs
+    else:
+        for i in range(n):
+            d[i] = -F_harm[i] / fs
+    return r, J, d

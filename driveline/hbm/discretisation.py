@@ -367,22 +367,32 @@ class HarmonicBalance:
         """:meth:`element_projection` of ``z``, the last one remembered: a solver evaluates the residual
         at the point it accepts, then its result (the residual's norm, the grazing) and the sweep's step
         control ask for the same coefficients again. The projections depend on ``z`` alone (not on the
-        frequency), so an equal ``z`` (the same bytes) gets the same arrays, computed once; the exact
-        projection's blocks come from its stiffness sums when a Jacobian is asked for later. Internal:
-        the arrays are shared, and only the residual and :meth:`grazing` read them."""
+        frequency), so an equal ``z`` (the same bytes) gets the same arrays, computed once
+        (:meth:`_remembered`). Internal: the arrays are shared, and only the residual and :meth:`grazing`
+        read them."""
         key = z.tobytes()
-        last = self._last
-        if last is not None and last[0] == key:
-            forces, blocks, projections = last[1], last[2], last[3]
-            if not jacobian or blocks is not None:
-                return forces, blocks, projections
-            if self.aft == "exact":
-                blocks = self._exact_blocks(projections)
-                self._last = (key, forces, blocks, projections)
-                return forces, blocks, projections
-        out = self.element_projection(z, jacobian)
-        self._last = (key, *out)
+        out = self._remembered(key, jacobian)
+        if out is None:
+            out = self.element_projection(z, jacobian)
+            self._last = (key, *out)
         return out
+
+    def _remembered(self, key: bytes, jacobian: bool
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64] | None, list] | None:
+        """The last projection (forces, blocks, projections) when it was of the coefficients whose bytes
+        are ``key`` and has what is asked for, else None; the exact projection's blocks come from its
+        stiffness sums when a Jacobian is asked for later."""
+        last = self._last
+        if last is None or last[0] != key:
+            return None
+        forces, blocks, projections = last[1], last[2], last[3]
+        if not jacobian or blocks is not None:
+            return forces, blocks, projections
+        if self.aft == "exact":
+            blocks = self._exact_blocks(projections)
+            self._last = (key, forces, blocks, projections)
+            return forces, blocks, projections
+        return None
 
     def grazing(self, z: NDArray[np.float64]) -> dict[str, float | bool] | None:
         """How near the solution ``z`` is to a tangential contact, by the exact projection.
@@ -469,10 +479,13 @@ class HarmonicBalance:
         omega_bar if ``omega_bar`` is None, else the amplitude factor.
         """
         s, fs = self.scale, self.f_scale
+        fused = self._fused
 
         def fun(u: NDArray, lam: float, jacobian: bool = True):
             w = lam if omega_bar is None else omega_bar
             a = (1.0 if amp is None else amp) if omega_bar is None else lam
+            if fused is not None:
+                return self._scaled_sampled(fused, u * s, w, a, jacobian, omega_bar is None)
             R, J, dw, da = self.residual(u * s, w, a, jacobian)
             if not jacobian:
                 return R / fs, None, None
@@ -481,6 +494,43 @@ class HarmonicBalance:
             return R / fs, J, (dw if omega_bar is None else da) / fs
 
         return fun
+
+    @functools.cached_property
+    def _fused(self) -> tuple | None:
+        """The operands of the compiled scaled residual (:func:`driveline.hbm._compiled.scaled_sampled`)
+        when it applies: the sampled AFT by products (not the FFT forms), with elements; else None."""
+        if self.aft != "sampled" or not self._kernels or self.nc * self.n_time > self._FFT_TRANSFORM:
+            return None
+        kinds = np.array([k for k, _ in self._kernels], dtype=np.int64)
+        kparams = np.ascontiguousarray(np.stack([kp for _, kp in self._kernels]), dtype=np.float64)
+        return (kinds, kparams, self._kel, *self._aft_weights,
+                *_pwfourier._block_tables(self.N, self.N, self.nc))
+
+    def _scaled_sampled(self, ops: tuple, z: NDArray[np.float64], omega_bar: float, amp: float, jacobian: bool,
+                        omega_lam: bool) -> tuple[NDArray, NDArray | None, NDArray | None]:
+        """:meth:`scaled`'s function in one compiled call for the sampled AFT: the residual of
+        :meth:`residual` at ``z`` (with the projection remembered as :meth:`_projection` remembers it),
+        scaled; the same numbers to the bit (tested), without a dozen small array operations."""
+        W, amp = float(self.Omega(omega_bar)), float(amp)
+        key = z.tobytes()
+        n_el = len(self._kernels)
+        known = self._remembered(key, jacobian)
+        if known is not None:
+            project, forces, blocks = False, known[0], known[1] if jacobian else self._no_blocks
+            sums, Zw = self._no_forces, self._no_forces
+        else:
+            project = True
+            Zw = self._Del @ z.reshape(self.ndof, self.nc)
+            forces = np.empty((n_el, self.nc))
+            sums = np.empty((n_el, 2 * self.nc))
+            blocks = np.empty((n_el, self.nc, self.nc)) if jacobian else self._no_blocks
+        r, J, d = _compiled.scaled_sampled(project, *ops[:3], Zw, *ops[3:], forces, sums, blocks, z, W, amp,
+                                           self._LK, self._LC, self._LM, self.F_mean, self.F_harm, self._Del,
+                                           self.scale, self.f_scale, self.system.omega_ref / self.nu,
+                                           omega_lam, jacobian)
+        if project:
+            self._last = (key, forces, blocks if jacobian else None, [])
+        return (r, J, d) if jacobian else (r, None, None)
 
     # -- initial guesses -----------------------------------------------------------
     def linear_guess(self, omega_bar: float, amp: float = 1.0) -> NDArray[np.float64]:
