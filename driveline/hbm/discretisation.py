@@ -477,7 +477,7 @@ class HarmonicBalance:
 
         Returns a function ``f(u, lam) -> (r, dr/du, dr/dlam)``; ``lam`` is
         omega_bar if ``omega_bar`` is None, else the amplitude factor. For the
-        sampled AFT by products it is one compiled call (:meth:`_scaled_sampled`),
+        sampled AFT by products it is one compiled call (``_scaled_sampled``),
         the numbers of :meth:`residual` scaled, to the bit.
         """
         s, fs = self.scale, self.f_scale
