@@ -760,7 +760,6 @@ def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv
             path.parent.mkdir(parents=True, exist_ok=True)
             _write_atomic(meta, json.dumps({"key": plan.key, "settings": plan.settings}, indent=1, default=str))
     n_todo = plan.n_rows - len(done)
-    written = 0
 
     def tasks() -> Iterator[tuple]:
         for r in range(plan.n_rows):
@@ -768,13 +767,11 @@ def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv
                 yield (r, plan.assembly, *plan.row(r), plan.order, plan.at, w, plan.method, plan.element)
 
     def write(_: int, result: tuple[int, list[dict]]) -> None:
-        nonlocal written
         r, rows = result
         if journal is not None:
             _append(journal, r, rows)
         else:
             kept[r] = rows
-        written += 1
 
     def tick(n: int, _: int) -> None:
         if progress is not None:
@@ -792,7 +789,10 @@ def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv
                 # rows are written as they finish, and few are queued: an interrupt loses no finished row
                 parallel.run(_row_job, tasks(), ex, progress=tick, on_result=write, total=n_todo, collect=False)
     except KeyboardInterrupt:
-        raise MapInterrupted(len(done) + written, plan.n_rows, journal) from None
+        # count what the journal holds: an interrupt may land between a row's write and any count of it
+        kept_rows = len(_recover(journal, plan, repair=False)) if journal is not None and journal.exists() \
+            else len(kept)
+        raise MapInterrupted(kept_rows, plan.n_rows, journal) from None
     elapsed = time.perf_counter() - t0
     if journal is not None:
         frame = _frame(plan, _read_journal(journal))

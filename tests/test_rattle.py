@@ -120,6 +120,27 @@ def test_a_journal_cut_mid_line_is_recovered_to_its_last_complete_row(tmp_path):
     pd.testing.assert_frame_equal(again.frame, full.frame)
 
 
+def test_an_interrupt_just_after_a_row_is_written_counts_that_row(tmp_path, monkeypatch):
+    """The signal may land between a row's write to the journal and anything that counts it: the count
+    given is the journal's, so the message and a rerun agree (CI once saw 3 kept where the journal held 4)."""
+    a = load_assembly(DISC)
+    kw = dict(omega_bar="0.6:1.4:5", amplitude="0.5:2:4", workers=1)
+    real = rattle._append
+
+    def append_then_stop(journal, r, rows):
+        real(journal, r, rows)
+        if r == 1:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(rattle, "_append", append_then_stop)
+    csv = tmp_path / "m.csv"
+    with pytest.raises(rattle.MapInterrupted) as stop:
+        rattle.rattle_map(a, csv=csv, **kw)
+    plan = rattle.plan_map(a, **{k: v for k, v in kw.items() if k != "workers"})
+    assert stop.value.kept == rattle.journal_rows(plan, csv) == 2
+    assert str(stop.value) == "interrupted; 2 of 4 rows kept, rerun to resume"
+
+
 def test_an_axis_is_its_spec_and_its_values_are_linspace_bit_for_bit():
     for spec in ("0:1:3", "0.5:1.5:41", "600:1800:25", "-3:7.3:1000", "2:2:1", "0:400:17"):
         ax = rattle.Axis.parse("x", spec)
