@@ -741,8 +741,9 @@ def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv
     Raises
     ------
     MapInterrupted
-        On an interrupt (a ``KeyboardInterrupt``): the pool is stopped, the
-        finished rows are in the journal.
+        On an interrupt (a ``KeyboardInterrupt``), also while the finished map's
+        CSV is written: the pool is stopped, the finished rows are in the
+        journal, and ``kept`` is what the journal holds.
     """
     if workers is not None:
         workers = _v.integer("workers", workers, 1)
@@ -778,6 +779,8 @@ def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv
             progress(len(w) * (len(done) + n), plan.n_points)
 
     t0 = time.perf_counter()
+    complete = False
+    tmp = path.with_suffix(".csv.tmp") if path is not None else None
     try:
         if n_todo:
             if executor is None:
@@ -788,20 +791,27 @@ def run_map(plan: MapPlan, executor: Any = None, workers: int | None = None, csv
             with ctx as ex:
                 # rows are written as they finish, and few are queued: an interrupt loses no finished row
                 parallel.run(_row_job, tasks(), ex, progress=tick, on_result=write, total=n_todo, collect=False)
+        elapsed = time.perf_counter() - t0
+        if journal is not None:
+            # the CSV from the journal; an interrupt while it is written keeps the journal for the rerun
+            frame = _frame(plan, _read_journal(journal))
+            frame.to_csv(tmp, index=False, float_format="%.10g")
+            tmp.replace(path)
+            complete = True
+            journal.unlink(missing_ok=True)
+        else:
+            frame = _frame(plan, pd.DataFrame([p for r in range(plan.n_rows) for p in kept[r]]))
     except KeyboardInterrupt:
         # count what the journal holds: an interrupt may land between a row's write and any count of it
-        kept_rows = len(_recover(journal, plan, repair=False)) if journal is not None and journal.exists() \
-            else len(kept)
+        if tmp is not None and not complete:
+            tmp.unlink(missing_ok=True)
+        if complete:
+            kept_rows = plan.n_rows
+        elif journal is not None and journal.exists():
+            kept_rows = len(_recover(journal, plan, repair=False))
+        else:
+            kept_rows = len(kept)
         raise MapInterrupted(kept_rows, plan.n_rows, journal) from None
-    elapsed = time.perf_counter() - t0
-    if journal is not None:
-        frame = _frame(plan, _read_journal(journal))
-        tmp = path.with_suffix(".csv.tmp")
-        frame.to_csv(tmp, index=False, float_format="%.10g")
-        tmp.replace(path)
-        journal.unlink(missing_ok=True)
-    else:
-        frame = _frame(plan, pd.DataFrame([p for r in range(plan.n_rows) for p in kept[r]]))
     return MapResult(frame, plan.settings, elapsed, n_todo, len(done))
 
 

@@ -139,6 +139,26 @@ def test_an_interrupt_just_after_a_row_is_written_counts_that_row(tmp_path, monk
     plan = rattle.plan_map(a, **{k: v for k, v in kw.items() if k != "workers"})
     assert stop.value.kept == rattle.journal_rows(plan, csv) == 2
     assert str(stop.value) == "interrupted; 2 of 4 rows kept, rerun to resume"
+    # an interrupt while the finished map's CSV is written: every row kept, the journal left for the rerun
+    monkeypatch.setattr(rattle, "_append", real)
+    real_frame = rattle._frame
+
+    def frame_then_stop(*args):
+        real_frame(*args)
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(rattle, "_frame", frame_then_stop)
+    got = None
+    try:                         # (a bare KeyboardInterrupt escaping would end the test session: caught here)
+        rattle.rattle_map(a, csv=csv, **kw)
+    except KeyboardInterrupt as exc:
+        got = exc
+    assert isinstance(got, rattle.MapInterrupted), repr(got)
+    assert got.kept == rattle.journal_rows(plan, csv) == 4
+    assert not csv.exists() and not csv.with_suffix(".csv.tmp").exists()
+    monkeypatch.setattr(rattle, "_frame", real_frame)
+    again = rattle.rattle_map(a, csv=csv, **kw)
+    assert (again.resumed, again.computed) == (4, 0) and csv.exists() and not rattle._journal(csv).exists()
 
 
 def test_an_axis_is_its_spec_and_its_values_are_linspace_bit_for_bit():
