@@ -4,6 +4,7 @@ map, the Dask path against the serial one, and the command line on a driveline o
 import json
 import subprocess
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -139,24 +140,27 @@ def test_an_interrupt_just_after_a_row_is_written_counts_that_row(tmp_path, monk
     plan = rattle.plan_map(a, **{k: v for k, v in kw.items() if k != "workers"})
     assert stop.value.kept == rattle.journal_rows(plan, csv) == 2
     assert str(stop.value) == "interrupted; 2 of 4 rows kept, rerun to resume"
-    # an interrupt while the finished map's CSV is written: every row kept, the journal left for the rerun
+    # an interrupt while the finished map's CSV is put in place (written to .csv.tmp, not yet moved):
+    # every row kept, the journal left for the rerun, the .csv.tmp removed
     monkeypatch.setattr(rattle, "_append", real)
-    real_frame = rattle._frame
+    tmp = csv.with_suffix(".csv.tmp")
+    seen_tmp = []
 
-    def frame_then_stop(*args):
-        real_frame(*args)
+    def stop_before_replace(self, target):
+        seen_tmp.append(self == tmp and tmp.exists())
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(rattle, "_frame", frame_then_stop)
+    monkeypatch.setattr(Path, "replace", stop_before_replace)
     got = None
     try:                         # (a bare KeyboardInterrupt escaping would end the test session: caught here)
         rattle.rattle_map(a, csv=csv, **kw)
     except KeyboardInterrupt as exc:
         got = exc
+    monkeypatch.undo()
+    assert seen_tmp == [True]
     assert isinstance(got, rattle.MapInterrupted), repr(got)
     assert got.kept == rattle.journal_rows(plan, csv) == 4
-    assert not csv.exists() and not csv.with_suffix(".csv.tmp").exists()
-    monkeypatch.setattr(rattle, "_frame", real_frame)
+    assert not csv.exists() and not tmp.exists()
     again = rattle.rattle_map(a, csv=csv, **kw)
     assert (again.resumed, again.computed) == (4, 0) and csv.exists() and not rattle._journal(csv).exists()
 
