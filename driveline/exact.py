@@ -28,6 +28,12 @@ Floquet multipliers of the exact orbit. Grazing (an event with vanishing
 relative velocity, or an extremum that touches a boundary) is reported, and
 an accumulation of events beyond ``max_events`` per period (chattering)
 stops the solver with a status.
+
+A period map is one compiled call (``_march``) over the modes prepared
+so far, stacked: each segment's start, event search, closed-form end state,
+transition and omega-sensitivity, and each event's saltation; a mode the
+orbit enters for the first time (its eigen-decomposition, in NumPy) is
+prepared between two such calls.
 """
 
 from __future__ import annotations
@@ -130,17 +136,6 @@ class _Mode:
         self.secular = np.where(self.zero, self.beta0, 0.0)
         self._omega = omega
 
-    def sensitivity(self, S0: NDArray, t0: float, tau: float) -> NDArray:
-        """The omega-sensitivity of the state, ``dy/domega`` at fixed t [state units s], carried from
-        t0 to t0 + tau through this mode (closed form, modal coordinates)."""
-        def sp(t):
-            e = np.exp(1j * self.nu * t)
-            return self._Sik @ (t * e) - self._Sik_d @ e
-
-        s0 = self.Vinv @ S0
-        s1 = np.exp(self.lam * tau) * (s0 - sp(t0)) + sp(t0 + tau)
-        return (self.V @ s1).real
-
     def start(self, t0: float, y0: NDArray) -> NDArray:
         """The homogeneous coefficients c of a segment starting at (t0, y0)."""
         return self.Vinv @ y0 - self.P @ np.exp(1j * self.nu * t0)
@@ -198,6 +193,10 @@ class _Exact:
         self.x_scale = np.asarray(system.x_scale, dtype=float)
         self.v_ref = np.array([float(np.max(np.abs(b))) if b.size else 1.0 for b in self.breaks])
         self._modes: dict[tuple[int, ...], _Mode] = {}
+        self._ids: dict[tuple[int, ...], int] = {}
+        self.pieces_by_id: list[tuple[int, ...]] = []
+        self._tables: tuple[NDArray, NDArray] | None = None
+        self._stack: tuple[float, tuple] | None = None
         # the breakpoints padded into one array, for the compiled event search
         self._nbreaks = np.array([b.size for b in self.breaks], dtype=np.int64)
         self._breaks_pad = np.zeros((len(self.breaks), max(1, int(self._nbreaks.max(initial=0)))))
@@ -207,7 +206,50 @@ class _Exact:
     def mode(self, pieces: tuple[int, ...]) -> _Mode:
         if pieces not in self._modes:
             self._modes[pieces] = _Mode(self, pieces)
+            self._ids[pieces] = len(self.pieces_by_id)
+            self.pieces_by_id.append(pieces)
+            self._tables = self._stack = None
         return self._modes[pieces]
+
+    def mode_id(self, pieces: tuple[int, ...]) -> int:
+        """The index of a mode among those prepared (preparing it)."""
+        self.mode(pieces)
+        return self._ids[pieces]
+
+    def tables(self) -> tuple[NDArray, NDArray]:
+        """The prepared modes' pieces (modes x elements) and their neighbours across each boundary
+        (modes x elements x (lower, upper): the index of the mode an event enters, -1 when it is not
+        prepared yet), for the compiled march."""
+        if self._tables is None:
+            ne = len(self.breaks)
+            pieces = np.array(self.pieces_by_id, dtype=np.int64).reshape(len(self.pieces_by_id), ne)
+            nxt = np.full((len(self.pieces_by_id), ne, 2), -1, dtype=np.int64)
+            for m, pc in enumerate(self.pieces_by_id):
+                for e in range(ne):
+                    for s_, d in enumerate((-1, 1)):
+                        to = pc[:e] + (pc[e] + d,) + pc[e + 1:]
+                        nxt[m, e, s_] = self._ids.get(to, -1)
+            self._tables = (pieces, nxt)
+        return self._tables
+
+    def stacked(self, omega: float) -> tuple[NDArray, ...]:
+        """Every prepared mode's closed form at this frequency [rad/s], stacked along a first axis in
+        the order of :meth:`tables` (the arguments of the compiled march)."""
+        if self._stack is None or self._stack[0] != omega:
+            ms = [self._modes[pc] for pc in self.pieces_by_id]
+            for m in ms:
+                m.at_frequency(omega)
+
+            def cx(f):
+                return np.ascontiguousarray(np.array([f(m) for m in ms], dtype=np.complex128))
+
+            arrays = (cx(lambda m: m.lam), cx(lambda m: m.V), cx(lambda m: m.Vinv), cx(lambda m: m.P),
+                      np.ascontiguousarray(ms[0].nu, dtype=float), cx(lambda m: m.secular),
+                      cx(lambda m: m._Sik), cx(lambda m: m._Sik_d), cx(lambda m: m.ax),
+                      np.array([m.fastest for m in ms]), np.array([m.K for m in ms]),
+                      np.array([m.offset for m in ms]))
+            self._stack = (omega, arrays)
+        return self._stack[1]
 
     def pieces_of(self, y: NDArray) -> tuple[int, ...]:
         """The piece of each element at state y (on a breakpoint: the side the velocity goes to)."""
@@ -395,9 +437,16 @@ def _rate_zeros(tau_max, m, t0, lam, c, P, nu, sec, a):
     return out[:k]
 
 
+@njit(cache=True)
+def _samples(tau, fastest):
+    """Samples of a segment of length ``tau`` in a mode whose fastest eigenvalue is ``fastest``: one
+    per 0.4 / |fastest|, at least 8."""
+    return max(8, int(math.ceil(tau * fastest / 0.4)) + 1)
+
+
 def _grid_size(mode: _Mode, tau: float) -> int:
-    """Samples of a segment of length ``tau`` in a mode: one per 0.4 / |its fastest eigenvalue|, at least 8."""
-    return max(8, int(math.ceil(tau * mode.fastest / 0.4)) + 1)
+    """:func:`_samples` of a segment of length ``tau`` in a mode."""
+    return int(_samples(tau, mode.fastest))
 
 
 def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
@@ -501,6 +550,176 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, 
     return found, best, best_e, best_side, touch[:nt]
 
 
+@njit(cache=True)
+def _cvec(A, x):
+    """A @ x for a complex matrix and a complex vector (the sums in index order)."""
+    m, k = A.shape
+    out = np.zeros(m, dtype=np.complex128)
+    for i in range(m):
+        s = 0j
+        for j in range(k):
+            s += A[i, j] * x[j]
+        out[i] = s
+    return out
+
+
+@njit(cache=True)
+def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, ax_s, fastest_s, K_s, off_s,
+           Minv, D, breaks, nbreaks, pieces_s, nxt, monodromy, Phi, S, fresh_e, fresh_level,
+           pend_e, pend_side, pend_wd, n_events, ev_limit):
+    """The event-driven march of :func:`_period_map`, compiled: from (t, y) in mode ``mid`` until
+    ``t_end``, a non-finite state, more than ``ev_limit`` events, or an event into a mode not yet
+    prepared (``nxt`` -1: the caller prepares it and calls again with the event pending).
+
+    Returns (status, t, y, mid, Phi, S, fresh_e, fresh_level, pend_e, pend_side, pend_wd, n_events,
+    segments (t0, t1, mode), their coefficients, events (t, element, level, side, velocity),
+    touches (t, element, level, g), the rate at the last segment's end); status 0 done, 1 a mode
+    to prepare, 2 not finite, 3 chattering."""
+    n2 = y.size
+    n = n2 // 2
+    nn = nu.size
+    cap = 16
+    seg = np.empty((cap, 3))
+    segc = np.empty((cap, n2), dtype=np.complex128)
+    ev = np.empty((cap, 5))
+    tcap = 16
+    tch = np.empty((tcap, 4))
+    ns = 0
+    ne_ = 0
+    nt = 0
+    yd_last = np.zeros(n2)
+    status = 0
+    while True:
+        if pend_e >= 0:
+            sidx = 0 if pend_side < 0 else 1
+            new = nxt[mid, pend_e, sidx]
+            if new < 0:
+                status = 1
+                break
+            i = pieces_s[mid, pend_e]
+            level = breaks[pend_e, i - 1 if pend_side < 0 else i]
+            if monodromy:
+                # saltation: the jump of the vector field across the boundary (0 for continuous laws)
+                g = np.empty(n)
+                for r in range(n):
+                    acc = 0.0
+                    for k in range(n):
+                        acc += (K_s[new, r, k] - K_s[mid, r, k]) * y[k]
+                    g[r] = acc - (off_s[new, r] - off_s[mid, r])
+                jump = np.zeros(n2)
+                for r in range(n):
+                    acc = 0.0
+                    for k in range(n):
+                        acc += Minv[r, k] * g[k]
+                    jump[n + r] = -acc
+                if pend_wd != 0.0 and np.any(jump != 0.0):
+                    # (I + jump n^T / wd) Phi, n the element's direction on the positions
+                    nPhi = np.zeros(n2)
+                    for k in range(n2):
+                        for j in range(n):
+                            nPhi[k] += D[pend_e, j] * Phi[j, k]
+                    Phi = Phi.copy()
+                    for r in range(n2):
+                        f = jump[r] / pend_wd
+                        for k in range(n2):
+                            Phi[r, k] += f * nPhi[k]
+            mid = new
+            fresh_e, fresh_level = pend_e, level
+            pend_e = -1
+            if n_events > ev_limit:
+                status = 3
+                break
+        if not t < t_end:
+            break
+        lam, V, Vinv, P, sec = lam_s[mid], V_s[mid], Vinv_s[mid], P_s[mid], sec_s[mid]
+        e0 = np.empty(nn, dtype=np.complex128)
+        for v in range(nn):
+            e0[v] = cmath.exp(1j * nu[v] * t)
+        yc = y.astype(np.complex128)
+        c = _cvec(Vinv, yc) - _cvec(P, e0)
+        tau_max = t_end - t
+        n_grid = _samples(tau_max, fastest_s[mid])
+        found, hit, e, side, tt = _event_search(tau_max, n_grid, t, lam, c, P, nu, sec, ax_s[mid], breaks,
+                                                nbreaks, pieces_s[mid], fresh_e, fresh_level)
+        for r in range(tt.shape[0]):
+            if nt == tcap:
+                tcap *= 2
+                grown = np.empty((tcap, 4))
+                grown[:nt] = tch[:nt]
+                tch = grown
+            tch[nt] = tt[r]
+            nt += 1
+        tau = hit if found else tau_max
+        if ns == cap:
+            cap *= 2
+            g1 = np.empty((cap, 3))
+            g1[:ns] = seg[:ns]
+            seg = g1
+            g2 = np.empty((cap, n2), dtype=np.complex128)
+            g2[:ns] = segc[:ns]
+            segc = g2
+            g3 = np.empty((cap, 5))
+            g3[:ne_] = ev[:ne_]
+            ev = g3
+        seg[ns, 0], seg[ns, 1], seg[ns, 2] = t, t + tau, mid
+        segc[ns] = c
+        ns += 1
+        el = np.empty(n2, dtype=np.complex128)
+        for j in range(n2):
+            el[j] = cmath.exp(lam[j] * tau)
+        en = np.empty(nn, dtype=np.complex128)
+        ien = np.empty(nn, dtype=np.complex128)
+        for v in range(nn):
+            en[v] = cmath.exp(1j * (nu[v] * (t + tau)))
+            ien[v] = (1j * nu[v]) * en[v]
+        q = c * el + _cvec(P, en) + sec * tau
+        qd = (lam * c) * el + _cvec(P, ien) + sec
+        y_new = _cvec(V, q).real
+        yd_last = _cvec(V, qd).real
+        if monodromy:
+            # the transition matrix V e^{lam tau} V^-1, then its product with Phi (sums in index order)
+            Tr = np.empty((n2, n2))
+            for r in range(n2):
+                for k in range(n2):
+                    acc = 0j
+                    for j in range(n2):
+                        acc += V[r, j] * (el[j] * Vinv[j, k])
+                    Tr[r, k] = acc.real
+            Phi_new = np.zeros((n2, n2))
+            for r in range(n2):
+                for j in range(n2):
+                    f = Tr[r, j]
+                    for k in range(n2):
+                        Phi_new[r, k] += f * Phi[j, k]
+            Phi = Phi_new
+            # the omega-sensitivity, carried through the segment in closed form
+            s0 = _cvec(Vinv, S.astype(np.complex128))
+            ea = np.empty(nn, dtype=np.complex128)
+            for v in range(nn):
+                ea[v] = cmath.exp(1j * nu[v] * (t + tau))
+            spa = _cvec(Sik_s[mid], (t * e0)) - _cvec(Sikd_s[mid], e0)
+            spb = _cvec(Sik_s[mid], ((t + tau) * ea)) - _cvec(Sikd_s[mid], ea)
+            S = _cvec(V, el * (s0 - spa) + spb).real
+        if not np.all(np.isfinite(y_new)):
+            y = y_new
+            status = 2
+            break
+        t, y = t + tau, y_new
+        if not found:
+            break
+        i = pieces_s[mid, e]
+        level = breaks[e, i - 1 if side < 0 else i]
+        wd = 0.0
+        for k in range(n):
+            wd += D[e, k] * y[n + k]
+        ev[ne_, 0], ev[ne_, 1], ev[ne_, 2], ev[ne_, 3], ev[ne_, 4] = t, e, level, side, wd
+        ne_ += 1
+        n_events += 1
+        pend_e, pend_side, pend_wd = e, side, wd
+    return (status, t, y, mid, Phi, S, fresh_e, fresh_level, pend_e, pend_side, pend_wd, n_events,
+            seg[:ns], segc[:ns], ev[:ne_], tch[:nt], yd_last)
+
+
 def period_map(system: MechanicalSystem, y0: NDArray, omega_bar: float, t0: float = 0.0,
                periods: int = 1, monodromy: bool = True, max_events: int = 2000,
                _ex: _Exact | None = None) -> dict[str, Any]:
@@ -544,65 +763,74 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) 
     T = 2 * math.pi / omega
     t_end = t0 + periods * T
     y = np.asarray(y0, dtype=float).copy()
-    t = t0
-    pieces = ex.pieces_of(y)
-    eye = np.eye(2 * ex.n)
-    Phi = eye.copy() if monodromy else None
-    S = np.zeros(2 * ex.n) if monodromy else None
-    events: list[_Event] = []
-    segments = []
-    touches: list = []
-    fresh = None
-    chattering = False
-    while t < t_end:
-        mode = ex.mode(pieces)
-        mode.at_frequency(omega)
-        c = mode.start(t, y)
-        hit = _first_event(ex, mode, c, t, t_end - t, fresh, touches)
-        tau = t_end - t if hit is None else hit[0]
-        segments.append((t, t + tau, pieces, c))
-        y_new, yd_minus = mode.state(c, t, np.array([tau]))
-        y_new, yd_minus = y_new[:, 0], yd_minus[:, 0]
-        if monodromy:
-            Phi = mode.transition(tau) @ Phi
-            S = mode.sensitivity(S, t, tau)   # continuous across events: the vector field is
-        if not np.all(np.isfinite(y_new)):
-            return {"y": y_new, "events": events, "segments": segments, "monodromy": Phi, "chattering": False,
-                    "finite": False, "touches": touches}
-        t, y = t + tau, y_new
-        if hit is None:
+    n2 = 2 * ex.n
+    mid = ex.mode_id(ex.pieces_of(y))
+    Phi = np.eye(n2) if monodromy else np.zeros((n2, n2))
+    S = np.zeros(n2)
+    t, fresh_e, fresh_level, pend_e, pend_side, pend_wd, n_events = t0, -1, 0.0, -1, 0, 0.0, 0
+    parts, yd_last = [], np.zeros(n2)
+    while True:
+        st = ex.stacked(omega)
+        (status, t, y, mid, Phi, S, fresh_e, fresh_level, pend_e, pend_side, pend_wd, n_events,
+         seg, segc, ev, tch, yd) = _march(
+            t, y, t_end, mid, *st, ex.Minv, ex.D, ex._breaks_pad, ex._nbreaks, *ex.tables(),
+            monodromy, Phi, S, fresh_e, fresh_level, pend_e, pend_side, pend_wd, n_events, max_events * periods)
+        parts.append((seg, segc, ev, tch))
+        if seg.shape[0]:
+            yd_last = yd                                  # the rate at the end of the last segment
+        if status != 1:
             break
-        _, e, side = hit
-        i = pieces[e]
-        level = ex.breaks[e][i - 1 if side < 0 else i]
-        new = list(pieces)
-        new[e] = i + side
-        pieces = tuple(new)
-        wd = float(ex.D[e] @ y[ex.n:])
-        events.append(_Event(t, e, float(level), side, wd))
-        if monodromy:
-            # saltation: the jump of the vector field across the boundary (0 for continuous laws)
-            after = ex.mode(pieces)
-            jump = np.zeros(2 * ex.n)
-            jump[ex.n:] = -ex.Minv @ ((after.K - mode.K) @ y[:ex.n] - (after.offset - mode.offset))
-            nrm = np.zeros(2 * ex.n)
-            nrm[:ex.n] = ex.D[e]
-            if wd != 0.0 and np.any(jump):
-                Phi = (eye + np.outer(jump, nrm) / wd) @ Phi
-        fresh = (e, float(level))
-        if len(events) > max_events * periods:
-            chattering = True
-            break
-    out = {"y": y, "events": events, "segments": segments, "monodromy": Phi, "chattering": chattering,
-           "finite": True, "touches": touches}
-    if monodromy and periods == 1 and t0 == 0.0 and segments:
+        pieces = list(ex.pieces_by_id[mid])           # an event into a mode not prepared yet
+        pieces[pend_e] += pend_side
+        ex.mode(tuple(pieces))
+    modes = ex.pieces_by_id
+    segments = [(float(r[0]), float(r[1]), modes[int(r[2])], c) for seg, segc, _, _ in parts
+                for r, c in zip(seg, segc)]
+    events = [_Event(float(r[0]), int(r[1]), float(r[2]), int(r[3]), float(r[4])) for _, _, ev, _ in parts
+              for r in ev]
+    touches = [(float(r[0]), int(r[1]), float(r[2]), float(r[3])) for _, _, _, tch in parts for r in tch]
+    out = {"y": y, "events": events, "segments": segments, "monodromy": Phi if monodromy else None,
+           "chattering": status == 3, "finite": status != 2, "touches": touches}
+    if monodromy and periods == 1 and t0 == 0.0 and segments and status != 2:
         # d y(T) / d omega_bar with T = 2 pi / omega: the sensitivity at fixed t, and the shift of the end
-        a, b, last, c = segments[-1]
-        mode = ex.mode(last)
-        mode.at_frequency(omega)
-        _, yd_end = mode.state(c, a, np.array([b - a]))
-        out["domega_bar"] = (S + yd_end[:, 0] * (-T / omega)) * system.omega_ref
+        out["domega_bar"] = (S + yd_last * (-T / omega)) * system.omega_ref
     return out
+
+
+@njit(cache=True)
+def _segment_values(seg, segc, lam_s, P_s, nu, sec_s, rows, fastest_s, first):
+    """The candidates for the extremes of ``w = rows[mode] . q`` over the segments (t0, t1, mode) with
+    coefficients ``segc``: :func:`_rate_zeros` of each segment, from its ``first`` value on (0: the
+    ends and the rate's zeros; 2: the zeros only), one array."""
+    out = np.empty(16)
+    k = 0
+    for s_ in range(seg.shape[0]):
+        t0, tau, mid = seg[s_, 0], seg[s_, 1] - seg[s_, 0], int(seg[s_, 2])
+        m = _samples(tau, fastest_s[mid])
+        vals = _rate_zeros(tau, m, t0, lam_s[mid], segc[s_], P_s[mid], nu, sec_s[mid], rows[mid])
+        for j in range(first, vals.size):
+            if k == out.size:
+                grown = np.empty(2 * k)
+                grown[:k] = out
+                out = grown
+            out[k] = vals[j]
+            k += 1
+    return out[:k]
+
+
+def _segment_arrays(ex: _Exact, segments: list) -> tuple[NDArray, NDArray]:
+    """A period map's segments as the compiled kernels take them: (t0, t1, mode index) and the coefficients."""
+    seg = np.array([(a, b, ex.mode_id(p)) for a, b, p, _ in segments], dtype=float).reshape(len(segments), 3)
+    segc = np.array([c for *_, c in segments], dtype=np.complex128).reshape(len(segments), 2 * ex.n)
+    return seg, segc
+
+
+def _values(ex: _Exact, segments: list, omega: float, combination: NDArray, first: int) -> NDArray:
+    """:func:`_segment_values` of ``combination . x`` over a period map's segments at omega [rad/s]."""
+    seg, segc = _segment_arrays(ex, segments)
+    lam_s, V_s, _, P_s, nu, sec_s, _, _, _, fastest_s, _, _ = ex.stacked(omega)
+    rows = np.ascontiguousarray(np.einsum("i,mij->mj", np.asarray(combination, dtype=float), V_s[:, :ex.n]))
+    return _segment_values(seg, segc, lam_s, P_s, nu, sec_s, rows, fastest_s, first)
 
 
 def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
@@ -610,17 +838,12 @@ def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
     deflection to a breakpoint of its law, relative to the law's largest breakpoint (0 at a grazing:
     a contact born or vanishing inside the period)."""
     best = math.inf
-    n = ex.n
-    for (t0, t1, pieces, c) in segments:
-        mode = ex.mode(pieces)
-        mode.at_frequency(omega)
-        m = _grid_size(mode, t1 - t0)
-        for e, b in enumerate(ex.breaks):
-            if not b.size:
-                continue
-            a = np.ascontiguousarray(ex.D[e] @ mode.V[:n])
-            for w in _rate_zeros(t1 - t0, m, t0, mode.lam, c, mode.P, mode.nu, mode.secular, a)[2:]:
-                best = min(best, float(np.min(np.abs(b - w))) / ex.v_ref[e])
+    for e, b in enumerate(ex.breaks):
+        if not b.size:
+            continue
+        w = _values(ex, segments, omega, ex.D[e], 2)
+        if w.size:
+            best = min(best, float(np.min(np.abs(b[:, None] - w[None, :]))) / ex.v_ref[e])
     return best
 
 
@@ -721,16 +944,8 @@ class ExactResult(response.PeriodicResult):
     def extremes(self, combination: NDArray[np.float64], samples: tuple | None = None) -> tuple[float, float]:
         """(min, max) of ``combination . x(t)``, exact: the zeros of its rate in every segment,
         refined to the resolution of double precision (``samples`` is not needed)."""
-        n = self.system.ndof
-        cvec = np.asarray(combination, dtype=float)
-        vals = []
-        for (t0, t1, pieces, c) in self._segments:
-            mode = self._ex.mode(pieces)
-            mode.at_frequency(self.omega)
-            a = np.ascontiguousarray(cvec @ mode.V[:n])
-            vals += _rate_zeros(t1 - t0, _grid_size(mode, t1 - t0), t0, mode.lam, c, mode.P, mode.nu,
-                                mode.secular, a).tolist()
-        return float(min(vals)), float(max(vals))
+        vals = _values(self._ex, self._segments, self.omega, combination, 0)
+        return float(vals.min()), float(vals.max())
 
     def time_history(self, n_points: int = 4096) -> pd.DataFrame:
         """One period at ``n_points`` instants: ``t`` [s] and every output of the system."""

@@ -240,3 +240,59 @@ def test_the_compiled_event_search_finds_the_array_searchs_events_to_the_bit(drv
     assert (seen, touched) != (0, 0) or case == "1.3"
     if case == "grazing":
         assert touched >= 2
+
+
+def _sp(mode, s):
+    """The particular solution of the omega-sensitivity in modal coordinates at time s."""
+    e = np.exp(1j * mode.nu * s)
+    return mode._Sik @ (s * e) - mode._Sik_d @ e
+
+
+def _march_arrays(ex, y, omega, T):
+    """One period from t = 0 written with the modes' NumPy closed forms, segment by segment (the
+    march before it was compiled): the end state, the monodromy and the omega-sensitivity, the events."""
+    n2 = 2 * ex.n
+    t, pieces, fresh = 0.0, ex.pieces_of(y), None
+    Phi, S, events = np.eye(n2), np.zeros(n2), []
+    while t < T:
+        mode = ex.mode(pieces)
+        mode.at_frequency(omega)
+        c = mode.start(t, y)
+        hit = exact._first_event(ex, mode, c, t, T - t, fresh, [])
+        tau = T - t if hit is None else hit[0]
+        Phi = mode.transition(tau) @ Phi
+
+        S = (mode.V @ (np.exp(mode.lam * tau) * (mode.Vinv @ S - _sp(mode, t)) + _sp(mode, t + tau))).real
+        y, yd = (a[:, 0] for a in mode.state(c, t, np.array([tau])))
+        t += tau
+        if hit is None:
+            break
+        _, e, side = hit
+        i = pieces[e]
+        events.append((t, e, side))
+        pieces = tuple(p + side if k == e else p for k, p in enumerate(pieces))
+        fresh = (e, float(ex.breaks[e][i - 1 if side < 0 else i]))
+    return y, Phi, S, yd, events
+
+
+@pytest.mark.parametrize("w", [0.825, 1.0, 1.1])
+def test_the_compiled_march_is_the_segment_by_segment_closed_form(drv_exact, w):
+    """The compiled period map (``_march``) against the same march written with the modes' NumPy closed
+    forms: the same events, and the end state, monodromy and omega-derivative to 1e-10 (the sums are
+    taken in another order). From a fresh preparation, so that the march also stops to prepare each
+    mode the orbit enters for the first time, and resumes."""
+    r = exact.steady_state(drv_exact, w)
+    assert r.success, r.message
+    omega = w * drv_exact.omega_ref
+    T = 2 * np.pi / omega
+    y_ref, Phi_ref, S_ref, yd_ref, ev_ref = _march_arrays(exact._Exact(drv_exact), r.y0, omega, T)
+    ex = exact._Exact(drv_exact)
+    out = exact.period_map(drv_exact, r.y0, w, _ex=ex)
+    assert len(ex.pieces_by_id) > 1                       # modes were prepared on the way
+    assert [(e.element, e.direction) for e in out["events"]] == [(e, s) for _, e, s in ev_ref]
+    np.testing.assert_allclose([e.t for e in out["events"]], [t for t, _, _ in ev_ref], rtol=0, atol=1e-12 * T)
+    scale = np.concatenate([drv_exact.x_scale, drv_exact.x_scale * omega])
+    assert np.max(np.abs(out["y"] - y_ref) / scale) < 1e-10
+    np.testing.assert_allclose(out["monodromy"], Phi_ref, rtol=0, atol=1e-10 * np.abs(Phi_ref).max())
+    d_ref = (S_ref + yd_ref * (-T / omega)) * drv_exact.omega_ref
+    np.testing.assert_allclose(out["domega_bar"], d_ref, rtol=0, atol=1e-10 * np.abs(d_ref).max())
