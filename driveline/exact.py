@@ -564,6 +564,84 @@ def _cvec(A, x):
 
 
 @njit(cache=True)
+def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, Phi, S):
+    """The end of one segment of :func:`_march`: the state and its rate at t + tau, the monodromy and the
+    omega-sensitivity carried through it, and whether the state is finite."""
+    n2 = lam.size
+    nn = nu.size
+    el = np.empty(n2, dtype=np.complex128)
+    for j in range(n2):
+        el[j] = cmath.exp(lam[j] * tau)
+    en = np.empty(nn, dtype=np.complex128)
+    ien = np.empty(nn, dtype=np.complex128)
+    for v in range(nn):
+        en[v] = cmath.exp(1j * (nu[v] * (t + tau)))
+        ien[v] = (1j * nu[v]) * en[v]
+    q = np.empty(n2, dtype=np.complex128)
+    qd = np.empty(n2, dtype=np.complex128)
+    for j in range(n2):
+        a1 = 0j
+        a2 = 0j
+        for v in range(nn):
+            a1 += P[j, v] * en[v]
+            a2 += P[j, v] * ien[v]
+        q[j] = c[j] * el[j] + a1 + sec[j] * tau
+        qd[j] = (lam[j] * c[j]) * el[j] + a2 + sec[j]
+    y_new = np.empty(n2)
+    yd_last = np.empty(n2)
+    finite = True
+    for r in range(n2):
+        a1 = 0j
+        a2 = 0j
+        for j in range(n2):
+            a1 += V[r, j] * q[j]
+            a2 += V[r, j] * qd[j]
+        y_new[r] = a1.real
+        yd_last[r] = a2.real
+        if not math.isfinite(a1.real):
+            finite = False
+    if monodromy:
+        # the transition matrix V e^{lam tau} V^-1, then its product with Phi (sums in index order)
+        Tr = np.empty((n2, n2))
+        for r in range(n2):
+            for k in range(n2):
+                acc = 0j
+                for j in range(n2):
+                    acc += V[r, j] * (el[j] * Vinv[j, k])
+                Tr[r, k] = acc.real
+        Phi_new = np.zeros((n2, n2))
+        for r in range(n2):
+            for j in range(n2):
+                f = Tr[r, j]
+                for k in range(n2):
+                    Phi_new[r, k] += f * Phi[j, k]
+        Phi = Phi_new
+        # the omega-sensitivity, carried through the segment in closed form
+        ea = np.empty(nn, dtype=np.complex128)
+        for v in range(nn):
+            ea[v] = cmath.exp(1j * nu[v] * (t + tau))
+        w_ = np.empty(n2, dtype=np.complex128)
+        for j in range(n2):
+            s0 = 0j
+            for k in range(n2):
+                s0 += Vinv[j, k] * S[k]
+            a1, a2, b1, b2 = 0j, 0j, 0j, 0j
+            for v in range(nn):
+                a1 += Sik[j, v] * (t * e0[v])
+                a2 += Sikd[j, v] * e0[v]
+                b1 += Sik[j, v] * ((t + tau) * ea[v])
+                b2 += Sikd[j, v] * ea[v]
+            w_[j] = el[j] * (s0 - (a1 - a2)) + (b1 - b2)
+        S = np.empty(n2)
+        for r in range(n2):
+            acc = 0j
+            for j in range(n2):
+                acc += V[r, j] * w_[j]
+            S[r] = acc.real
+    return y_new, yd_last, Phi, S, finite
+
+
+@njit(cache=True)
 def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, ax_s, fastest_s, K_s, off_s,
            Minv, D, breaks, nbreaks, pieces_s, nxt, monodromy, Phi, S, fresh_e, fresh_level,
            pend_e, pend_side, pend_wd, n_events, ev_limit):
@@ -612,7 +690,11 @@ def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, 
                     for k in range(n):
                         acc += Minv[r, k] * g[k]
                     jump[n + r] = -acc
-                if pend_wd != 0.0 and np.any(jump != 0.0):
+                nonzero = False
+                for r in range(n2):
+                    if jump[r] != 0.0:
+                        nonzero = True
+                if pend_wd != 0.0 and nonzero:
                     # (I + jump n^T / wd) Phi, n the element's direction on the positions
                     nPhi = np.zeros(n2)
                     for k in range(n2):
@@ -635,8 +717,15 @@ def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, 
         e0 = np.empty(nn, dtype=np.complex128)
         for v in range(nn):
             e0[v] = cmath.exp(1j * nu[v] * t)
-        yc = y.astype(np.complex128)
-        c = _cvec(Vinv, yc) - _cvec(P, e0)
+        c = np.empty(n2, dtype=np.complex128)
+        for j in range(n2):
+            a1 = 0j
+            for k in range(n2):
+                a1 += Vinv[j, k] * y[k]
+            a2 = 0j
+            for v in range(nn):
+                a2 += P[j, v] * e0[v]
+            c[j] = a1 - a2
         tau_max = t_end - t
         n_grid = _samples(tau_max, fastest_s[mid])
         found, hit, e, side, tt = _event_search(tau_max, n_grid, t, lam, c, P, nu, sec, ax_s[mid], breaks,
@@ -664,43 +753,9 @@ def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, 
         seg[ns, 0], seg[ns, 1], seg[ns, 2] = t, t + tau, mid
         segc[ns] = c
         ns += 1
-        el = np.empty(n2, dtype=np.complex128)
-        for j in range(n2):
-            el[j] = cmath.exp(lam[j] * tau)
-        en = np.empty(nn, dtype=np.complex128)
-        ien = np.empty(nn, dtype=np.complex128)
-        for v in range(nn):
-            en[v] = cmath.exp(1j * (nu[v] * (t + tau)))
-            ien[v] = (1j * nu[v]) * en[v]
-        q = c * el + _cvec(P, en) + sec * tau
-        qd = (lam * c) * el + _cvec(P, ien) + sec
-        y_new = _cvec(V, q).real
-        yd_last = _cvec(V, qd).real
-        if monodromy:
-            # the transition matrix V e^{lam tau} V^-1, then its product with Phi (sums in index order)
-            Tr = np.empty((n2, n2))
-            for r in range(n2):
-                for k in range(n2):
-                    acc = 0j
-                    for j in range(n2):
-                        acc += V[r, j] * (el[j] * Vinv[j, k])
-                    Tr[r, k] = acc.real
-            Phi_new = np.zeros((n2, n2))
-            for r in range(n2):
-                for j in range(n2):
-                    f = Tr[r, j]
-                    for k in range(n2):
-                        Phi_new[r, k] += f * Phi[j, k]
-            Phi = Phi_new
-            # the omega-sensitivity, carried through the segment in closed form
-            s0 = _cvec(Vinv, S.astype(np.complex128))
-            ea = np.empty(nn, dtype=np.complex128)
-            for v in range(nn):
-                ea[v] = cmath.exp(1j * nu[v] * (t + tau))
-            spa = _cvec(Sik_s[mid], (t * e0)) - _cvec(Sikd_s[mid], e0)
-            spb = _cvec(Sik_s[mid], ((t + tau) * ea)) - _cvec(Sikd_s[mid], ea)
-            S = _cvec(V, el * (s0 - spa) + spb).real
-        if not np.all(np.isfinite(y_new)):
+        y_new, yd_last, Phi, S, finite = _segment_end(lam, V, Vinv, P, nu, sec, Sik_s[mid], Sikd_s[mid], c, e0, t,
+                                                      tau, monodromy, Phi, S)
+        if not finite:
             y = y_new
             status = 2
             break
