@@ -64,6 +64,9 @@ def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float
     """
     p = paper_params(params)
     sys_ = Driveline(p, ExactBacklash)
+    # one solve first, so that the sweeps' times (the effect chapter divides its costs by the first) are
+    # the computation's, not the compilation's of a cold numba cache
+    exact.steady_state(sys_, float(GRID[0]))
     frames, sweeps = [], {}
     for d in ("up", "down"):
         sw = exact.sweep(sys_, GRID, direction=d)
