@@ -551,19 +551,6 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, 
 
 
 @njit(cache=True)
-def _cvec(A, x):
-    """A @ x for a complex matrix and a complex vector (the sums in index order)."""
-    m, k = A.shape
-    out = np.zeros(m, dtype=np.complex128)
-    for i in range(m):
-        s = 0j
-        for j in range(k):
-            s += A[i, j] * x[j]
-        out[i] = s
-    return out
-
-
-@njit(cache=True)
 def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, Phi, S):
     """The end of one segment of :func:`_march`: the state and its rate at t + tau, the monodromy and the
     omega-sensitivity carried through it, and whether the state is finite."""
