@@ -795,12 +795,21 @@ def period_map(system: MechanicalSystem, y0: NDArray, omega_bar: float, t0: floa
         (the derivative of the map, if asked), ``domega_bar`` (with the monodromy, over one period from
         t = 0: the derivative of the final state in omega_bar, in closed form), ``chattering`` (bool).
     """
+    ex = _ex
+    if ex is None:   # a caller's values (the solvers pass their own, checked, with their preparation)
+        ex = _Exact(system)
+        omega_bar = _v.positive_float("omega_bar", omega_bar)
+        t0 = _v.real("t0", t0)
+        periods = _v.integer("periods", periods, 1)
+        max_events = _v.integer("max_events", max_events, 1)
+        y0 = _v.finite_array("y0", y0)
+        if y0.shape != (2 * ex.n,):
+            _v.fail("y0", f"{2 * ex.n} entries (displacements then velocities)", f"shape {y0.shape}")
     with np.errstate(over="ignore", invalid="ignore"):   # an exploding orbit is reported, not warned
-        return _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex)
+        return _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, ex)
 
 
-def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, _ex) -> dict[str, Any]:
-    ex = _ex if _ex is not None else _Exact(system)
+def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, ex) -> dict[str, Any]:
     omega = omega_bar * system.omega_ref
     T = 2 * math.pi / omega
     t_end = t0 + periods * T

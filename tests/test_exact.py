@@ -107,6 +107,18 @@ def test_statuses_and_chattering(drv_exact):
         exact.steady_state(dl.Driveline(dl.DrivelineParams.paper()), 1.0)
 
 
+@pytest.mark.parametrize("kwargs, name", [
+    ({"y0": np.zeros(5)}, "y0 must be 6 entries"), ({"y0": np.full(6, np.nan)}, "y0 must be finite"),
+    ({"omega_bar": 0.0}, "omega_bar must be a positive number"), ({"periods": 0}, "periods must be an integer >= 1"),
+    ({"max_events": 2.5}, "max_events must be an integer"), ({"t0": "0"}, "t0 must be a finite number")])
+def test_the_period_map_names_a_bad_argument(drv_exact, kwargs, name):
+    """A caller's state of the wrong size, or a bad number, is named with what is valid (not a bare
+    matmul error deep inside the march)."""
+    args = {"y0": np.zeros(6), "omega_bar": 1.0, **kwargs}
+    with pytest.raises(ValueError, match=name):
+        exact.period_map(drv_exact, **args)
+
+
 def test_saltation_is_the_identity_for_a_continuous_force(drv_exact):
     """The vector field is continuous across a contact boundary: the monodromy is the plain
     product of the segments' transition matrices."""
