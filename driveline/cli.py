@@ -58,7 +58,7 @@ from contextlib import ExitStack
 from pathlib import Path
 from urllib.parse import quote
 
-from .paths import DATA_DIR, REPO_ROOT
+from .paths import DATA_DIR, REPO_ROOT, results_dir
 from .studies.registry import REGISTRY, chapter
 
 BOOK = REPO_ROOT / "book"
@@ -286,8 +286,6 @@ def _compute(chapters: list[str] | None, workers: int | None) -> None:
     table = compute(chapters, workers,
                     progress=lambda done, total: print(f"  {done}/{total} studies", file=sys.stderr, flush=True))
     wall = time.perf_counter() - t0
-    from .paths import results_dir
-
     folder = results_dir()
     folder.mkdir(parents=True, exist_ok=True)
     # a timing: the design page shows it, the regeneration check never compares it
@@ -407,7 +405,7 @@ def main(argv: list[str] | None = None) -> int:
             return _unknown(args.name)
         if not args.parameter:
             _execute(args.name, {})
-            print(f"{args.name}: results written to {DATA_DIR / 'results'}")
+            print(f"{args.name}: results written to {results_dir()}")
             return 0
         try:
             values = parse_parameters(args.name, args.parameter)

@@ -191,6 +191,20 @@ def test_a_run_with_other_parameters_writes_beside_the_reference(tmp_path, monke
     assert _tree_digest(DATA_DIR / "results") == before
 
 
+@pytest.mark.processes
+def test_a_plain_run_names_the_folder_it_wrote(tmp_path, monkeypatch, capsys):
+    # with $DRIVELINE_RESULTS_DIR the results go there, and the message says so (not data/results)
+    from driveline.paths import DATA_DIR
+
+    monkeypatch.setenv("DRIVELINE_RESULTS_DIR", str(tmp_path / "results"))
+    monkeypatch.setenv("DRIVELINE_CACHE_DIR", str(tmp_path / "cache"))
+    before = _tree_digest(DATA_DIR / "results")
+    assert cli.main(["run", "fig03"]) == 0
+    assert capsys.readouterr().out.strip().endswith(f"fig03: results written to {tmp_path / 'results'}")
+    assert (tmp_path / "results" / "fig03_curves.csv").exists()
+    assert _tree_digest(DATA_DIR / "results") == before
+
+
 def test_a_run_refuses_unknown_or_mistyped_parameters(capsys):
     assert cli.main(["run", "fig07", "-p", "harmonic=8"]) == 2
     err = capsys.readouterr().err
