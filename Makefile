@@ -36,7 +36,7 @@ chromium:
 	  DEBIAN_FRONTEND=noninteractive apt-get install -y -q chromium chromium-driver >/dev/null; fi
 
 # the tests in two processes (pytest-xdist), a test file's tests in one of them: the book's build
-# (tests/test_book.py) runs beside the other files instead of after them
+# (tests/test_book.py, whose tests share it) runs beside the other files instead of after them
 XDIST := -n 2 --dist loadfile
 
 test: $(STAMP) chromium

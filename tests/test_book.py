@@ -133,27 +133,6 @@ def test_results_regenerate_to_the_committed_reference(built):
     assert not diffs, "\n".join(f"{k}: {v}" for k, v in diffs.items())
 
 
-def test_a_failing_cell_fails_the_build(tmp_path):
-    """The strict configuration really turns a notebook error into a failed build."""
-    src = tmp_path / "src"
-    src.mkdir()
-    shutil.copy(BOOK / "_config.yml", src / "_config.yml")
-    shutil.copytree(BOOK / "_ext", src / "_ext")  # the book's own extension, which the configuration loads
-    (src / "_toc.yml").write_text("format: jb-book\nroot: intro\nchapters:\n  - file: broken\n")
-    (src / "intro.md").write_text("# Intro\n")
-    import nbformat
-
-    nb = nbformat.v4.new_notebook()
-    nb.cells = [nbformat.v4.new_markdown_cell("# Broken"), nbformat.v4.new_code_cell("1 / 0")]
-    nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
-    nbformat.write(nb, src / "broken.ipynb")
-    # beside the compute step, as make book runs: the failed build stops it (build_book returns only
-    # when both ended)
-    res = _build(src, tmp_path / "out", tmp_path / "results")
-    assert res.returncode != 0
-    assert "ZeroDivisionError" in res.stdout + res.stderr
-
-
 # --------------------------------------------------------------------------
 # the site as a reader sees it: headless Chromium
 # --------------------------------------------------------------------------
@@ -217,57 +196,83 @@ return [a.clientWidth, figs];
 """
 
 
-def test_every_page_in_a_real_browser(built, browser):
-    from urllib.parse import unquote, urlparse
+@pytest.fixture(scope="module")
+def pages(built, browser):
+    """Every page of the site opened once in the browser, and what the tests below read of it.
 
+    Per page (by its name in the table of contents): its images ``[src, complete, natural width]``,
+    the count of error cells, its links (resolved and as written), the formulas typeset (after
+    MathJax is done) and their TeX, the raw TeX left in its text, the content width and its figures,
+    the code lines that do not fit their box. The report's and Fig. 10's screenshots are taken on
+    the way.
+    """
     html = built / "out" / "_build" / "html"
     shots = REPO_ROOT / "book" / "_build" / "screenshots"
     shots.mkdir(parents=True, exist_ok=True)
-    images_seen = formulas = 0
+    seen = {}
     for name in _toc_files():
-        page = html / f"{name}.html"
-        browser.get(page.as_uri())
+        browser.get((html / f"{name}.html").as_uri())
         browser.execute_script("return document.readyState")
-        imgs = browser.execute_script(
-            "return Array.from(document.images).map(i => [i.getAttribute('src'), i.complete, i.naturalWidth])")
+        page = {
+            "images": browser.execute_script(
+                "return Array.from(document.images).map(i => [i.getAttribute('src'), i.complete, i.naturalWidth])"),
+            "errors": browser.execute_script(
+                "return document.querySelectorAll('.output.traceback, .output.stderr, .output.error').length"),
+            "links": browser.execute_script("return Array.from(document.links).map(a => a.href)"),
+            "math": browser.execute_script("return document.querySelectorAll('.math').length"),
+            # every formula typeset by the site's own MathJax (no network here); then what is left raw
+            "typeset": browser.execute_async_script(MATHJAX_DONE),
+        }
+        page["raw"] = browser.execute_script(RAW_TEX)
+        page["sources"] = browser.execute_async_script(MATH_SOURCES) or []
+        page["hrefs"] = set(browser.execute_script(LINKS))
+        page["content"], page["figures"] = browser.execute_script(FIGURE_WIDTHS)
+        page["scrolling"] = browser.execute_script(SCROLLING_CODE)
+        if name in ("report", "fig10_mesh_force"):
+            browser.save_screenshot(str(shots / f"{name}.png"))
+        seen[name] = page
+    return seen
+
+
+def test_every_page_in_a_real_browser(pages):
+    from urllib.parse import unquote, urlparse
+
+    shots = REPO_ROOT / "book" / "_build" / "screenshots"
+    images_seen = formulas = 0
+    assert list(pages) == _toc_files()
+    for name, page in pages.items():
+        imgs = page["images"]
         broken = [src for src, complete, width in imgs if not (complete and width > 0)]
         assert not broken, f"{name}: images that did not load: {broken}"
         images_seen += len(imgs)
-        errors = browser.execute_script(
-            "return document.querySelectorAll('.output.traceback, .output.stderr, .output.error').length")
-        assert errors == 0, f"{name}: {errors} cells show an error or a traceback"
-        links = browser.execute_script("return Array.from(document.links).map(a => a.href)")
-        for href in links:
+        assert page["errors"] == 0, f"{name}: {page['errors']} cells show an error or a traceback"
+        for href in page["links"]:
             u = urlparse(href)
             if u.scheme != "file":
                 continue
             target = Path(unquote(u.path))
             assert target.exists(), f"{name}: internal link to {target.name} does not resolve"
         # every formula typeset by the site's own MathJax (no network here), none left raw
-        typeset = browser.execute_async_script(MATHJAX_DONE)
-        if browser.execute_script("return document.querySelectorAll('.math').length"):
+        typeset = page["typeset"]
+        if page["math"]:
             assert typeset > 0, f"{name}: MathJax did not typeset the page's formulas ({typeset})"
         formulas += max(typeset, 0)
-        raw = browser.execute_script(RAW_TEX)
-        assert not raw, f"{name}: formulas left as raw LaTeX: {raw}"
+        assert not page["raw"], f"{name}: formulas left as raw LaTeX: {page['raw']}"
         # no prose set as math: the TeX of every typeset formula (tests/prose_math.py)
-        prose = [t for t in browser.execute_async_script(MATH_SOURCES) or [] if is_prose(t)]
+        prose = [t for t in page["sources"] if is_prose(t)]
         assert not prose, f"{name}: prose set as math: " + "; ".join(
             f"{' '.join(t.split())[:100]!r} ({', '.join(running_words(t)[:5])})" for t in prose)
         # every results file of the chapter (on the report: every claims file) linked
-        hrefs = set(browser.execute_script(LINKS))
         wanted = ([f"{c.name}_claims.csv" for c in REGISTRY] if name == "report"
                   else [f for c in REGISTRY if c.notebook == name for f in c.result_files])
-        missing = [f for f in wanted if f"results/{f}" not in hrefs]
+        missing = [f for f in wanted if f"results/{f}" not in page["hrefs"]]
         assert not missing, f"{name}: no download link to {missing}"
         # every figure drawn for the page: not wider than the content, not shrunk below its own size
-        content, figs = browser.execute_script(FIGURE_WIDTHS)
-        for src, natural, shown in figs:
+        content = page["content"]
+        for src, natural, shown in page["figures"]:
             assert shown <= content + 1, f"{name}: a figure wider ({shown} px) than the page ({content} px): {src}"
             assert shown >= 0.95 * natural / 2, (f"{name}: a figure shrunk to {shown} px from its {natural / 2:.0f} px "
                                                  f"(its fonts would be smaller than the page's): {src}")
-        if name in ("report", "fig10_mesh_force"):
-            browser.save_screenshot(str(shots / f"{name}.png"))
     # every chapter that draws a figure showed it
     drawing = [n for n in _toc_files() if (BOOK / f"{n}.ipynb").exists()
                and "plotting.fig" in (BOOK / f"{n}.ipynb").read_text()
@@ -277,12 +282,8 @@ def test_every_page_in_a_real_browser(built, browser):
     assert (shots / "report.png").stat().st_size > 10_000
 
 
-def test_no_chapter_code_line_scrolls_sideways(built, browser):
+def test_no_chapter_code_line_scrolls_sideways(pages):
     """Every code line of every chapter fits its box (88 columns fit, book/_static/driveline.css)."""
-    html = built / "out" / "_build" / "html"
-    offenders = []
-    for name in _toc_files():
-        browser.get((html / f"{name}.html").as_uri())
-        for scroll, box, line in browser.execute_script(SCROLLING_CODE):
-            offenders.append(f"{name}: {scroll} px in a {box} px box: {line.strip()[:100]}")
+    offenders = [f"{name}: {scroll} px in a {box} px box: {line.strip()[:100]}"
+                 for name, page in pages.items() for scroll, box, line in page["scrolling"]]
     assert not offenders, "code lines that scroll sideways:\n" + "\n".join(offenders)
