@@ -467,6 +467,9 @@ def main(argv: list[str] | None = None) -> int:
         # a new, empty cache: every result is computed from scratch, once
         env = {"DRIVELINE_RESULTS_DIR": tmp, "DRIVELINE_CACHE": "1", "DRIVELINE_CACHE_DIR": cache}
         with _environment(env):
+            from .prefetch import compile_kernels
+
+            compile_kernels()   # once, before the compute step's workers would each compile the kernels
             _compute(None, None)
         for name in _progress([c.name for c in REGISTRY], "regenerating"):
             _execute(name, env)

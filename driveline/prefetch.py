@@ -40,7 +40,7 @@ import pandas as pd
 
 from . import cache, parallel
 
-__all__ = ["COST", "TIMING_FILE", "compute", "build_book"]
+__all__ = ["COST", "KERNEL_PARTS", "TIMING_FILE", "compile_kernels", "compute", "build_book"]
 
 #: the compute step's table of times in the results folder (``python -m driveline compute`` writes it,
 #: the design page shows it; a timing: never committed, never compared)
@@ -54,6 +54,83 @@ COST: dict[str, float] = {
     "exact": 20.0, "fig14": 15.0, "fig08": 13.0, "convergence": 8.0, "ns_accuracy": 6.0, "fig13": 5.0,
     "fig07": 5.0,
 }
+
+
+#: the parts of :func:`compile_kernels`, one process each: the exact solver's (its march alone compiles
+#: for about 20 s), and the harmonic balance's and the NS integrator's together
+KERNEL_PARTS: tuple[str, ...] = ("exact", "hbm+ns")
+
+
+def _compile_part(part: str) -> dict[str, Any]:
+    """Run small solves that reach the compiled kernels of one part (:data:`KERNEL_PARTS`), in the
+    signatures the studies call them with, so that numba compiles them (or loads them) and writes its
+    cache; return the part's time and the number of kernels compiled (cache misses)."""
+    import numpy as np
+
+    from . import exact, hbm, ns, smoothing
+    from .paper import Driveline
+    from .params import DrivelineParams
+    from .smoothing import ExactBacklash
+
+    t0 = time.perf_counter()
+    p = DrivelineParams.paper()
+    unsmoothed = Driveline(p, ExactBacklash)
+    if part == "exact":
+        sw = exact.sweep(unsmoothed, [0.9, 1.0])
+        sw.to_frame()
+        exact.branch(unsmoothed, (0.99, 1.0))
+        y = sw.points[-1].y0
+        exact.period_map(unsmoothed, y, 1.0)
+    else:
+        for system in (Driveline(p), unsmoothed):
+            hbm.sweep(system, (0.9, 0.92), harmonics=6).to_frame()
+            ns.sweep(system, [1.0]).to_frame()
+        ns.periodic_orbit(Driveline(p), 1.0, ns.steady_state(Driveline(p), 1.0).y[:, 0])
+        x = np.linspace(-1e-4, 1e-4, 5)
+        smoothing.step_tanh(x, 1e5), smoothing.step_arctan(x, 1e5)
+    return {"part": part, "seconds": time.perf_counter() - t0, "compiled": _cache_misses()}
+
+
+def _cache_misses() -> int:
+    """The compiled kernels this process compiled instead of loading them from numba's cache."""
+    import sys as _sys
+
+    from numba.core.registry import CPUDispatcher
+
+    misses = 0
+    for name, mod in list(_sys.modules.items()):
+        if not name.startswith("driveline"):
+            continue
+        for obj in vars(mod).values():
+            if isinstance(obj, CPUDispatcher) and obj.__module__ == name:
+                misses += sum(obj.stats.cache_misses.values())
+    return misses
+
+
+def compile_kernels(workers: int | None = None) -> pd.DataFrame:
+    """Compile every compiled kernel of the solvers once, into numba's cache, before processes that use them start.
+
+    In a fresh checkout numba's cache is empty, and every process that reaches a kernel before
+    another has written it compiles it again: a book build's compute step starts its workers and the
+    first notebooks at once, so several processes compiled the same kernels side by side (about 45 s of
+    CPU time each). This runs the parts (:data:`KERNEL_PARTS`) side by side, one process each, and
+    returns when the cache holds them; with a warm cache it only loads them (a few seconds).
+
+    Parameters
+    ----------
+    workers : int, optional
+        Processes; default :func:`~driveline.parallel.workers` (at most one per part).
+
+    Returns
+    -------
+    DataFrame
+        One row per part: ``part``, ``seconds`` (its wall time), ``compiled`` (the kernels it compiled
+        rather than loaded).
+    """
+    n = min(parallel.workers() if workers is None else workers, len(KERNEL_PARTS))
+    with parallel.local_executor(n) as ex:
+        rows = parallel.run(_compile_part, [(k,) for k in KERNEL_PARTS], ex)
+    return pd.DataFrame(rows, columns=["part", "seconds", "compiled"])
 
 
 def _study_task(name: str) -> dict[str, Any]:
@@ -118,6 +195,8 @@ def build_book(source: str | Path, path_output: str | Path | None = None, env: d
                capture: bool = False, timeout: float | None = None) -> subprocess.CompletedProcess:
     """Build the book (``jupyter-book build --all``, strict) with ``python -m driveline compute`` beside it.
 
+    The solvers' kernels are compiled first (:func:`compile_kernels`, in a process of its own).
+
     Parameters
     ----------
     source : str or Path
@@ -136,13 +215,23 @@ def build_book(source: str | Path, path_output: str | Path | None = None, env: d
     -------
     subprocess.CompletedProcess
         ``returncode`` 0 when both succeeded, else the build's (or the compute step's when only it
-        failed). A failed build stops the compute step.
+        failed; or the kernels' compilation's, when it failed and nothing was built). A failed build
+        stops the compute step.
     """
     env = dict(os.environ if env is None else env)
     jb = [str(Path(sys.executable).with_name("jupyter-book")), "build", str(source), "--all", "--warningiserror",
           "--nitpick", "--keep-going"] + ([] if path_output is None else ["--path-output", str(path_output)])
     with tempfile.TemporaryFile("w+") as log:
         out = log if capture else None
+        # the solvers' kernels compiled once, side by side, before the compute step's workers and the
+        # notebooks start: with numba's cache empty (a fresh checkout) each would compile them again
+        warm = subprocess.run([sys.executable, "-c", "from driveline.prefetch import compile_kernels; "
+                               "compile_kernels()"], env=env, stdout=out,
+                              stderr=subprocess.STDOUT if capture else None, text=True, timeout=timeout)
+        if warm.returncode != 0:   # a solver that fails its smallest solves: no build
+            log.seek(0)
+            return subprocess.CompletedProcess(warm.args, warm.returncode, "" if capture else None,
+                                               ("--- compile_kernels ---\n" + log.read()) if capture else None)
         pre = subprocess.Popen([sys.executable, "-m", "driveline", "compute"], env=env, stdout=out,
                                stderr=subprocess.STDOUT if capture else None, text=True)
         try:
