@@ -22,7 +22,9 @@ the book's build: the notebooks start at once, in the book's order, and each
 finds its study stored, waits for it while another process computes it, or
 computes it itself (and the compute step, reaching it, reads it). The
 notebooks' own work (a kernel, the figures) overlaps the studies' instead of
-following it.
+following it. Before both, :func:`compile_kernels` compiles the solvers' numba
+kernels once into numba's cache, so that the processes the build starts load
+them instead of each compiling them (a fresh checkout has no cache).
 """
 
 from __future__ import annotations
