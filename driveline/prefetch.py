@@ -40,6 +40,7 @@ from typing import Any, Callable, Sequence
 
 import pandas as pd
 
+from . import _validate as _v
 from . import cache, parallel
 
 __all__ = ["COST", "KERNEL_PARTS", "TIMING_FILE", "compile_kernels", "compute", "build_book"]
@@ -74,7 +75,7 @@ def _compile_part(part: str) -> dict[str, Any]:
     from .params import DrivelineParams
     from .smoothing import ExactBacklash
 
-    t0 = time.perf_counter()
+    t0, before = time.perf_counter(), _cache_misses()
     p = DrivelineParams.paper()
     unsmoothed = Driveline(p, ExactBacklash)
     if part == "exact":
@@ -90,7 +91,7 @@ def _compile_part(part: str) -> dict[str, Any]:
         ns.periodic_orbit(Driveline(p), 1.0, ns.steady_state(Driveline(p), 1.0).y[:, 0])
         x = np.linspace(-1e-4, 1e-4, 5)
         smoothing.step_tanh(x, 1e5), smoothing.step_arctan(x, 1e5)
-    return {"part": part, "seconds": time.perf_counter() - t0, "compiled": _cache_misses()}
+    return {"part": part, "seconds": time.perf_counter() - t0, "compiled": _cache_misses() - before}
 
 
 def _cache_misses() -> int:
@@ -114,8 +115,8 @@ def compile_kernels(workers: int | None = None) -> pd.DataFrame:
 
     In a fresh checkout numba's cache is empty, and every process that reaches a kernel before
     another has written it compiles it again: a book build's compute step starts its workers and the
-    first notebooks at once, so several processes compiled the same kernels side by side (about 45 s of
-    CPU time each). This runs the parts (:data:`KERNEL_PARTS`) side by side, one process each, and
+    first notebooks at once, so several processes compiled the same kernels side by side (about 50 s of
+    CPU time for all of them, in one process). This runs the parts (:data:`KERNEL_PARTS`) side by side, one process each, and
     returns when the cache holds them; with a warm cache it only loads them (a few seconds).
 
     Parameters
@@ -129,8 +130,8 @@ def compile_kernels(workers: int | None = None) -> pd.DataFrame:
         One row per part: ``part``, ``seconds`` (its wall time), ``compiled`` (the kernels it compiled
         rather than loaded).
     """
-    n = min(parallel.workers() if workers is None else workers, len(KERNEL_PARTS))
-    with parallel.local_executor(n) as ex:
+    n = parallel.workers() if workers is None else _v.integer("workers", workers, 1)
+    with parallel.local_executor(min(n, len(KERNEL_PARTS)), name="workers") as ex:
         rows = parallel.run(_compile_part, [(k,) for k in KERNEL_PARTS], ex)
     return pd.DataFrame(rows, columns=["part", "seconds", "compiled"])
 

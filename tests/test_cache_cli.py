@@ -352,3 +352,11 @@ def test_compute_refuses_what_it_cannot_do(monkeypatch, capsys):
     assert "--workers must be a positive integer, got 'two'" in capsys.readouterr().err
     assert cli.main(["compute", "fig03", "--workers", "0"]) == 2
     assert "--workers must be" in capsys.readouterr().err
+
+
+def test_the_kernels_compilation_names_a_bad_number_of_workers():
+    from driveline.prefetch import compile_kernels
+
+    for bad in (0, 1.5, "2"):
+        with pytest.raises(ValueError, match=f"workers must be an integer >= 1, got {bad!r}"):
+            compile_kernels(bad)
