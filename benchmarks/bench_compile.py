@@ -26,7 +26,7 @@ import time
 from pathlib import Path
 
 import driveline
-from driveline.prefetch import KERNEL_PARTS
+from driveline.prefetch import KERNEL_PARTS, _loaded_kernels
 
 SERIAL = ("from driveline.prefetch import _compile_part; "
           + "; ".join(f"_compile_part({p!r})" for p in KERNEL_PARTS))
@@ -45,18 +45,10 @@ def kernels() -> list[str]:
     import importlib
     import pkgutil
 
-    from numba.core.registry import CPUDispatcher
-
-    out = []
     for m in pkgutil.walk_packages(driveline.__path__, "driveline."):
-        if m.name.endswith("__main__"):
-            continue
-        mod = importlib.import_module(m.name)
-        for obj in vars(mod).values():
-            if (isinstance(obj, CPUDispatcher) and obj.__module__ == m.name
-                    and type(obj._cache).__name__ != "NullCache"):
-                out.append(f"{m.name.rsplit('.', 1)[-1]}.{obj.py_func.__qualname__}")
-    return sorted(set(out))
+        if not m.name.endswith("__main__"):
+            importlib.import_module(m.name)
+    return sorted({f"{k.__module__.rsplit('.', 1)[-1]}.{k.py_func.__qualname__}" for k in _loaded_kernels()})
 
 
 def main() -> None:

@@ -14,7 +14,7 @@ from typing import Any, Iterable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["fail", "real", "positive_float", "integer", "choice", "finite_array"]
+__all__ = ["fail", "real", "positive_float", "integer", "choice", "finite_array", "state"]
 
 
 def fail(name: str, requirement: str, value: Any, hint: str = "") -> None:
@@ -88,5 +88,16 @@ def finite_array(name: str, value: ArrayLike, shape: tuple[int, ...] | None = No
     if shape is not None and arr.shape != shape:
         fail(name, f"an array of shape {shape}", f"an array of shape {arr.shape}")
     if not np.all(np.isfinite(arr)):
+        fail(name, "finite (no nan or inf)", "non-finite values")
+    return arr
+
+
+def state(name: str, value: ArrayLike, ndof: int, finite: bool = False) -> NDArray[np.float64]:
+    """A state (displacements then velocities) of a system of ``ndof`` degrees of freedom: a new float
+    array of shape (2 ndof,), with finite entries when ``finite``."""
+    arr = np.array(value, dtype=float)
+    if arr.shape != (2 * ndof,):
+        fail(name, f"{2 * ndof} entries (displacements then velocities)", f"shape {arr.shape}")
+    if finite and not np.all(np.isfinite(arr)):
         fail(name, "finite (no nan or inf)", "non-finite values")
     return arr

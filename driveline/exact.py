@@ -802,9 +802,7 @@ def period_map(system: MechanicalSystem, y0: NDArray, omega_bar: float, t0: floa
         t0 = _v.real("t0", t0)
         periods = _v.integer("periods", periods, 1)
         max_events = _v.integer("max_events", max_events, 1)
-        y0 = _v.finite_array("y0", y0)
-        if y0.shape != (2 * ex.n,):
-            _v.fail("y0", f"{2 * ex.n} entries (displacements then velocities)", f"shape {y0.shape}")
+        y0 = _v.state("y0", y0, ex.n, finite=True)
     with np.errstate(over="ignore", invalid="ignore"):   # an exploding orbit is reported, not warned
         return _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, ex)
 
@@ -1050,9 +1048,7 @@ def steady_state(
     settle_periods = _v.integer("settle_periods", settle_periods, 0)
     ex = _Exact(system)
     omega = w * system.omega_ref
-    y = linear.initial_state(system, w) if y0 is None else np.asarray(y0, dtype=float).copy()
-    if y.shape != (2 * ex.n,):
-        _v.fail("y0", f"{2 * ex.n} entries (displacements then velocities)", f"shape {y.shape}")
+    y = linear.initial_state(system, w) if y0 is None else _v.state("y0", y0, ex.n)
     if settle_periods:
         y = period_map(system, y, w, periods=settle_periods, monodromy=False, max_events=max_events, _ex=ex)["y"]
     status, res, it = Status.MAX_ITER, math.inf, 0

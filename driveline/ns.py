@@ -595,9 +595,7 @@ def steady_state(
     T = 2 * math.pi * nu / omega
     N = steps_per_period * nu
     h = T / N
-    y = linear.initial_state(system, w) if y0 is None else np.asarray(y0, dtype=float).copy()
-    if y.shape != (2 * prep.n,):
-        _v.fail("y0", f"{2 * prep.n} entries (displacements then velocities)", f"shape {y.shape}")
+    y = linear.initial_state(system, w) if y0 is None else _v.state("y0", y0, prep.n)
     periods = shooting = nfev = njev = 0
     mult = None
     used = "periods"
@@ -704,9 +702,7 @@ def periodic_orbit(system: MechanicalSystem, omega_bar: float, y0: NDArray, step
     prep = _Prepared(system)
     steps = default_steps(prep, w, points_per_mode) if steps_per_period is None else steps_per_period
     steps = _check_positive_int("steps_per_period", steps)
-    y = np.asarray(y0, dtype=float).copy()
-    if y.shape != (2 * prep.n,):
-        _v.fail("y0", f"{2 * prep.n} entries (displacements then velocities)", f"shape {y.shape}")
+    y = _v.state("y0", y0, prep.n)
     omega = w * system.omega_ref
     h = 2 * math.pi / omega / steps
     settings = {"steps_per_period": steps, "rtol": rtol, "max_shooting": max_shooting}

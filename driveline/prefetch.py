@@ -77,7 +77,7 @@ def _compile_part(part: str) -> dict[str, Any]:
 
     t0, before = time.perf_counter(), _cache_misses()
     p = DrivelineParams.paper()
-    unsmoothed = Driveline(p, ExactBacklash)
+    model3, unsmoothed = Driveline(p), Driveline(p, ExactBacklash)
     if part == "exact":
         sw = exact.sweep(unsmoothed, [0.9, 1.0])
         sw.to_frame()
@@ -85,29 +85,28 @@ def _compile_part(part: str) -> dict[str, Any]:
         y = sw.points[-1].y0
         exact.period_map(unsmoothed, y, 1.0)
     else:
-        for system in (Driveline(p), unsmoothed):
+        for system in (model3, unsmoothed):
             hbm.sweep(system, (0.9, 0.92), harmonics=6).to_frame()
             ns.sweep(system, [1.0]).to_frame()
-        ns.periodic_orbit(Driveline(p), 1.0, ns.steady_state(Driveline(p), 1.0).y[:, 0])
+        ns.periodic_orbit(model3, 1.0, ns.steady_state(model3, 1.0).y[:, 0])
         x = np.linspace(-1e-4, 1e-4, 5)
-        smoothing.step_tanh(x, 1e5), smoothing.step_arctan(x, 1e5)
+        smoothing.step_tanh(x, 1e5)
+        smoothing.step_arctan(x, 1e5)
     return {"part": part, "seconds": time.perf_counter() - t0, "compiled": _cache_misses() - before}
 
 
-def _cache_misses() -> int:
-    """The compiled kernels this process compiled instead of loading them from numba's cache."""
-    import sys as _sys
-
+def _loaded_kernels() -> list[Any]:
+    """The numba kernels cached on disk (``@njit(cache=True)``) of the package's modules imported so far."""
     from numba.core.registry import CPUDispatcher
 
-    misses = 0
-    for name, mod in list(_sys.modules.items()):
-        if not name.startswith("driveline"):
-            continue
-        for obj in vars(mod).values():
-            if isinstance(obj, CPUDispatcher) and obj.__module__ == name:
-                misses += sum(obj.stats.cache_misses.values())
-    return misses
+    return [obj for name, mod in list(sys.modules.items()) if name.startswith("driveline")
+            for obj in vars(mod).values()
+            if isinstance(obj, CPUDispatcher) and obj.__module__ == name and type(obj._cache).__name__ != "NullCache"]
+
+
+def _cache_misses() -> int:
+    """The kernels' signatures this process compiled instead of loading them from numba's cache."""
+    return sum(sum(k.stats.cache_misses.values()) for k in _loaded_kernels())
 
 
 def compile_kernels(workers: int | None = None) -> pd.DataFrame:
@@ -127,8 +126,8 @@ def compile_kernels(workers: int | None = None) -> pd.DataFrame:
     Returns
     -------
     DataFrame
-        One row per part: ``part``, ``seconds`` (its wall time), ``compiled`` (the kernels it compiled
-        rather than loaded).
+        One row per part: ``part``, ``seconds`` (its wall time), ``compiled`` (the kernels' signatures
+        it compiled rather than loaded).
     """
     n = parallel.workers() if workers is None else _v.integer("workers", workers, 1)
     with parallel.local_executor(min(n, len(KERNEL_PARTS)), name="workers") as ex:
