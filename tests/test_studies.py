@@ -1,5 +1,7 @@
 """The studies' own logic, on synthetic inputs with known answers, and the feasibility protocol."""
 
+import dataclasses
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -60,11 +62,37 @@ def test_an_hbm_branch_is_solved_on_every_sheet():
     assert vals[0].size == 1 and vals[1].size == 0
 
 
+
+def test_a_branch_at_one_of_its_points_and_never_across_a_restart():
+    """HBMSweep.at keeps a path point at its own omega_bar (as it is, before the pairs' sheets), and no
+    pair of points of two segments (a restart) gives a sheet."""
+    duff = dl.DuffingOscillator(gamma=1.0, F=0.3)
+    sw = hbm.sweep(duff, (0.5, 2.5), harmonics=1, step=0.02, stability=False)
+    k = len(sw.points) // 3
+    q = sw.points[k]
+    assert sw.at(q.omega_bar)[0] is q
+    w = 0.5 * (sw.points[k].omega_bar + sw.points[k + 1].omega_bar)
+    n = len(sw.at(w))
+    cut = dataclasses.replace(sw, segments=[0] * (k + 1) + [1] * (len(sw.points) - k - 1))
+    assert len(cut.at(w)) == n - 1
+
 def test_branch_values_of_a_fixed_grid_sweep(linear2):
     nsw = dl.ns.sweep(linear2, [1.0, 1.1], steps_per_period=512)
     v = studies.branch_values(nsw, [1.0, 1.05, 1.1], ["x1_max"])["x1_max"]
     assert [x.size for x in v] == [1, 0, 1]
 
+
+
+def test_branch_values_of_a_table_keep_every_row_at_a_frequency_in_order():
+    """A table's rows at one omega_bar (the sheets of a folded branch, in path order) are each a value;
+    a frequency the table lacks gives none, and a missing value (None) is NaN."""
+    df = pd.DataFrame({"omega_bar": [1.0, 1.1, 1.1, 1.1, 1.2], "y": [1.0, 3.0, 2.0, None, 5.0]})
+    df.attrs["units"] = {"omega_bar": "-", "y": "m"}
+    v = studies.branch_values(df, [1.1, 1.0, 1.15], ["y"])["y"]
+    assert [x.dtype for x in v] == [np.float64] * 3
+    np.testing.assert_array_equal(v[0], [3.0, 2.0, np.nan])
+    np.testing.assert_array_equal(v[1], [1.0])
+    assert v[2].size == 0
 
 # -- the phase verdicts ---------------------------------------------------------------
 def spectrum(single, double):

@@ -112,14 +112,14 @@ class HBMSweep:
         """
         w = check_omega_bar(omega_bar)
         tol = self.settings.get("tol", 1e-10) if tol is None else tol
-        segs = self.segments if self.segments else [0] * len(self.points)
-        out: list[HBMResult] = [q for q in self.points if q.omega_bar == w]
-        for i in range(len(self.points) - 1):
-            if segs[i + 1] != segs[i]:
-                continue
-            a, b = self.points[i], self.points[i + 1]
-            if not min(a.omega_bar, b.omega_bar) < w < max(a.omega_bar, b.omega_bar):
-                continue
+        pts = self.points
+        # the pairs that bracket w, found over the path's arrays at once (in the path's order)
+        ws = np.fromiter((q.omega_bar for q in pts), dtype=float, count=len(pts))
+        segs = np.asarray(self.segments if self.segments else np.zeros(len(pts)))
+        out: list[HBMResult] = [pts[i] for i in np.flatnonzero(ws == w)]
+        lo, hi = np.minimum(ws[:-1], ws[1:]), np.maximum(ws[:-1], ws[1:])
+        for i in np.flatnonzero((segs[1:] == segs[:-1]) & (lo < w) & (w < hi)):
+            a, b = pts[i], pts[i + 1]
             s = (w - a.omega_bar) / (b.omega_bar - a.omega_bar)
             guess = (1 - s) * a.coefficients + s * b.coefficients
             nres = newton_at(a.hb, w, guess, tol, max_iter)

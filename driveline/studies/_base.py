@@ -242,10 +242,13 @@ def branch_values(source: Any, grid: Sequence[float], cols: Iterable[str]) -> di
                 out[c].append(np.array([s[c] for s in st]))
         return out
     df = source if isinstance(source, pd.DataFrame) else source.to_frame()
+    # the columns as arrays once (a frame's column access copies its attrs each time)
+    w_all = df["omega_bar"].to_numpy()
+    values = {c: df[c].to_numpy(dtype=float) for c in cols}
     for w in grid:
-        d = df[df["omega_bar"] == w]
+        at = w_all == w
         for c in cols:
-            out[c].append(d[c].to_numpy(dtype=float))
+            out[c].append(values[c][at])
     return out
 
 
