@@ -187,3 +187,21 @@ def test_model_iii_cusp_of_eight_harmonics():
     assert start.success and start.lam == pytest.approx(f["omega_bar_start"].min(), abs=1e-3)
     U = start.system.pack(start.u, start.phi, start.lam)
     assert extended_jacobian_error(start.system, U, start.mu) < 1e-7
+
+
+def test_the_cusp_table_when_no_number_of_harmonics_has_a_fold_at_its_start():
+    """fold_curves' table when every N's start sweep has no fold (its rows lack every cusp column): one row
+    per N, no cusp, and the note that says why (before, a KeyError on eps2_cusp_m)."""
+    import pandas as pd
+
+    from driveline.studies import cusps
+
+    common = {"eps2_max_m": 2.6e-6, "n_time": 512, "sweep_status": 0, "folds_at_start": 0, "folds_at_threshold": 0,
+              "sweep_seconds": 1.0, "fold": -1, "status": -1, "message": "no fold at the start", "seconds": 0.0}
+    df = pd.DataFrame([{"harmonics": N, "eps2_start_m": 0.7 * e, "eps2_threshold_m": e, **common}
+                       for N, e in ((6, 1e-9), (8, 2e-8))])
+    tab = cusps.cusp_table(df)
+    assert list(tab["harmonics"]) == [6, 8]
+    assert tab["eps2_cusp_m"].isna().all() and tab["omega_bar_cusp"].isna().all() and not tab["censored"].any()
+    assert (tab["fold_pairs"] == 0).all() and (tab["eps2_bisection_m"] == [1e-9, 2e-8]).all()
+    assert set(tab["note"]) == {"no fold at the start: any cusp lies below eps2_start_m"}

@@ -282,7 +282,8 @@ def cusp_table(curves: pd.DataFrame, infeasible_below: dict[int, float] | None =
     rows = []
     for N, g in curves.groupby("harmonics", sort=False):
         f = g[g["fold"] >= 0]
-        found = f["eps2_cusp_m"].dropna()
+        # a table in which no N had a fold at its start has no cusp columns at all
+        found = f["eps2_cusp_m"].dropna() if len(f) else pd.Series(dtype=float)
         censored = bool(len(f) and (f["eps2_cusp_m"].isna().any() or not f["cusp_located"].all()))
         j = found.idxmax() if len(found) else None
         thr = float(g["eps2_threshold_m"].iloc[0])
