@@ -306,6 +306,7 @@ def pseudo_arclength(
     step_limit: Callable[[NDArray, float], float] | None = None,
     t0: NDArray | None = None,
     stop: Callable[[ContinuationPath], str | None] | None = None,
+    end_halvings: int = 30,
 ) -> ContinuationPath:
     """Follow the solution branch of ``fun(u, lam) = 0`` from ``(u0, lam0)`` across ``span``.
 
@@ -338,7 +339,8 @@ def pseudo_arclength(
     progress : callable, optional
         Called with lam after every accepted point.
     max_halvings : int
-        Halvings of the corrector's line search before the step is rejected.
+        Trial steps of the corrector's line search (the full step, then each
+        halving) before the step is rejected.
     step_limit : callable, optional
         ``step_limit(u, lam)`` at every accepted point: the largest next step
         (at least ``h_min``), for a residual that is smooth only up to known
@@ -352,6 +354,9 @@ def pseudo_arclength(
         there (status 4, the string appended to the message), None goes on
         (:mod:`driveline.folds` stops at a number of cusps, or to renew the
         normalisation of its null vector).
+    end_halvings : int
+        Trial steps of the line search of the Newton solve that lands on the
+        end of ``span`` (lam fixed there).
 
     Returns
     -------
@@ -425,7 +430,7 @@ def pseudo_arclength(
         if (lam_new - end) * direction >= 0:
             frac = (end - lam) / (lam_new - lam) if lam_new != lam else 1.0
             guess = u + frac * (v[:n] - u)
-            fin = newton(lambda w, jac=True: fun(w, end, jac)[:2], guess, tol, max_iter)
+            fin = newton(lambda w, jac=True: fun(w, end, jac)[:2], guess, tol, max_iter, end_halvings)
             path.iterations += fin.iterations
             path.nfev += fin.nfev
             if fin.success:

@@ -370,6 +370,8 @@ def test_solve_finds_double_sided_solution_on_its_own(p):
         (dict(harmonics=6, n_time=100), "n_time must be a power of two, got 100"),
         (dict(tol=0.0), "tol must be a positive number"),
         (dict(max_iter=0), "max_iter must be an integer >= 1"),
+        (dict(max_halvings=0), "max_halvings must be an integer >= 1, got 0; pass the line search's trial steps"),
+        (dict(max_halvings=2.5), "max_halvings must be an integer >= 1, got 2.5"),
     ],
 )
 def test_bad_discretisation_raises(p, kwargs, match):
@@ -395,6 +397,8 @@ def test_bad_frequency_raises(p, w):
         (dict(method="secant"), "method must be one of 'arclength', 'natural', got 'secant'"),
         (dict(direction="sideways"), "direction must be one of 'up', 'down'"),
         (dict(step=-0.1), "step must be a positive number, got -0.1"),
+        (dict(max_halvings=True), "max_halvings must be an integer >= 1, got True"),
+        (dict(max_halvings=-3), "max_halvings must be an integer >= 1, got -3"),
     ],
 )
 def test_bad_sweep_arguments_raise(p, kwargs, match):
@@ -402,6 +406,24 @@ def test_bad_sweep_arguments_raise(p, kwargs, match):
     args = dict(omega_bar=(0.5, 1.5)) | kwargs
     with pytest.raises(ValueError, match=match):
         hbm.sweep(sys_, **args)
+
+
+def test_the_line_search_limit_is_a_setting_of_the_sweep(p):
+    """Table 3's base procedure for Model III at N = 6 (eps2 = 1e-5 mm): natural stepping is accomplished
+    with the default limit (30 trial steps) and stops with 8, where an iteration needs more, at the same
+    frequency as the design page's measurement; every point before the stop is the same to the bit (a
+    limit that is not reached changes nothing)."""
+    sys_ = dl.Driveline(p)
+    kw = dict(harmonics=6, n_time=hbm.default_n_time(6), method="natural", step=0.005, max_iter=40,
+              stop_on_failure=True, stability=False)
+    full = hbm.sweep(sys_, (0.5, 1.5), **kw)
+    strict = hbm.sweep(sys_, (0.5, 1.5), max_halvings=8, **kw)
+    assert full.status == dl.response.SweepStatus.COMPLETE and full.settings["max_halvings"] == 30
+    assert strict.status == dl.response.SweepStatus.STOPPED and strict.settings["max_halvings"] == 8
+    assert strict.failures[0].omega_bar == pytest.approx(1.06) and "line search" in strict.failures[0].message
+    assert 0 < len(strict.points) < len(full.points)
+    for a, b in zip(strict.points, full.points):
+        assert a.omega_bar == b.omega_bar and np.array_equal(a.coefficients, b.coefficients)
 
 
 def test_not_a_system_raises():

@@ -249,7 +249,7 @@ def accepted(hb: HarmonicBalance, u: NDArray, lam: float, iters: int, settings: 
 
 
 def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float, max_iter: int,
-              history: bool = False):
+              history: bool = False, max_halvings: int = 30):
     """Newton's method at fixed omega_bar from coefficients ``guess`` (physical units).
 
     The step natural stepping takes (:func:`~driveline.hbm.sweep`). Returns
@@ -272,6 +272,9 @@ def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float,
         Newton iterations at most.
     history : bool, optional
         Record the residual norm and damping of every iteration.
+    max_halvings : int, optional
+        Trial steps of each iteration's line search (the full step, then each
+        halving) before Newton stops; default 30.
 
     Returns
     -------
@@ -281,7 +284,7 @@ def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float,
     """
     fun = hb.scaled(omega_bar=omega_bar)
     return newton(lambda u, jac=True: fun(u, 1.0, jac)[:2], np.asarray(guess, float).ravel() / hb.scale,
-                  tol, max_iter, history=history)
+                  tol, max_iter, max_halvings, history=history)
 
 
 def solve(
@@ -297,6 +300,7 @@ def solve(
     stability: bool = True,
     hb: HarmonicBalance | None = None,
     aft: str = "auto",
+    max_halvings: int = 30,
 ) -> HBMResult:
     """Periodic response at one frequency by harmonic balance.
 
@@ -332,6 +336,10 @@ def solve(
         How the nonlinear force reaches the frequency domain
         (:class:`~driveline.hbm.discretisation.HarmonicBalance`): by default exactly for piecewise-linear
         laws (no sampling), by the sampled AFT otherwise.
+    max_halvings : int
+        The most trial steps of the line search of every Newton iteration (the
+        full step, then each halving; Armijo); default 30. The homotopy's
+        corrector takes at most 4 (a shorter continuation step helps there).
 
     Returns
     -------
@@ -342,6 +350,8 @@ def solve(
     omega_bar = check_omega_bar(omega_bar)
     tol = _v.real("tol", tol, positive=True)
     max_iter = _v.integer("max_iter", max_iter, 1, hint="pass the Newton iterations per solve")
+    max_halvings = _v.integer("max_halvings", max_halvings, 1,
+                              hint="pass the line search's trial steps per Newton iteration (1: the full step only)")
     hb = HarmonicBalance(system, harmonics, nu, n_time, aft) if hb is None else hb
     settings = {"tol": tol, "max_iter": max_iter}
     fun = hb.scaled(omega_bar=omega_bar)
@@ -351,16 +361,16 @@ def solve(
         z0 = guess.coefficients.ravel() if isinstance(guess, HBMResult) else np.asarray(guess, float).ravel()
         if z0.size != hb.size:
             _v.fail("guess", f"{hb.size} coefficients (ndof * (2N+1))", f"{z0.size} coefficients")
-        nres = newton(f, z0 / hb.scale, tol, max_iter)
+        nres = newton(f, z0 / hb.scale, tol, max_iter, max_halvings)
         if nres.success or not homotopy:
             return _result(hb, nres.x, omega_bar, nres, stability, **done)
-    nres = newton(f, hb.linear_guess(omega_bar) / hb.scale, tol, max_iter)
+    nres = newton(f, hb.linear_guess(omega_bar) / hb.scale, tol, max_iter, max_halvings)
     if nres.success or not homotopy:
         return _result(hb, nres.x, omega_bar, nres, stability, **done)
     counters = (nres.iterations, nres.nfev, nres.njev)
     # homotopy in the excitation amplitude, from the static solution
     static = newton(lambda u, jac=True: fun(u, 0.0, jac)[:2], hb.linear_guess(omega_bar, amp=0.0) / hb.scale,
-                    tol, max_iter)
+                    tol, max_iter, max_halvings)
     if not static.success:
         return _result(hb, static.x, omega_bar, static, stability, status=Status.HOMOTOPY,
                        message=f"{RESULT_STATUS[Status.HOMOTOPY]}: the static solution failed ({static.message})",
@@ -368,13 +378,13 @@ def solve(
     # a short line search in the homotopy's corrector: where the full step does not
     # help, a shorter continuation step does, at a fraction of the cost
     path = pseudo_arclength(fun, static.x, 0.0, (0.0, 1.0), tol=tol, h0=0.05, h_max=0.2,
-                            max_steps=2000, max_halvings=4)
+                            max_steps=2000, max_halvings=min(4, max_halvings), end_halvings=max_halvings)
     # the continuation evaluates residual and Jacobian together
     it = counters[0] + static.iterations + path.iterations
     nf = counters[1] + static.nfev + path.nfev
     nj = counters[2] + static.njev + path.njev
     if path.reached_end:
-        end = newton(f, path.u[-1], tol, max_iter)
+        end = newton(f, path.u[-1], tol, max_iter, max_halvings)
         return _result(hb, end.x, omega_bar, end, stability, counters=(it, nf, nj), **done)
     return _result(hb, path.u[-1], omega_bar, nres, stability, status=Status.HOMOTOPY,
                    message=f"{RESULT_STATUS[Status.HOMOTOPY]}: {path.message}", counters=(it, nf, nj), **done)

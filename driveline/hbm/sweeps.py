@@ -122,7 +122,7 @@ class HBMSweep:
             a, b = pts[i], pts[i + 1]
             s = (w - a.omega_bar) / (b.omega_bar - a.omega_bar)
             guess = (1 - s) * a.coefficients + s * b.coefficients
-            nres = newton_at(a.hb, w, guess, tol, max_iter)
+            nres = newton_at(a.hb, w, guess, tol, max_iter, max_halvings=self.settings.get("max_halvings", 30))
             if nres.success:
                 out.append(_result(a.hb, nres.x, w, nres, a.stable is not None))
         return out
@@ -164,6 +164,10 @@ class SweepSettings:
         As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
     stop_on_failure : bool
         As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    aft : str
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
+    max_halvings : int
+        As the argument of that name of :func:`~driveline.hbm.sweeps.sweep`.
     """
 
     omega_bar: tuple[float, float]
@@ -182,6 +186,7 @@ class SweepSettings:
     restart: bool
     stop_on_failure: bool
     aft: str = "auto"
+    max_halvings: int = 30
 
     @property
     def start(self) -> float:
@@ -218,6 +223,7 @@ def sweep(
     progress: Callable[[float], None] | None = None,
     aft: str = "auto",
     guess: NDArray | HBMResult | None = None,
+    max_halvings: int = 30,
 ) -> HBMSweep:
     """Frequency sweep of the periodic response by harmonic balance.
 
@@ -284,6 +290,14 @@ def sweep(
         Coefficients to start the first point from (as :func:`~driveline.hbm.solve`'s
         ``guess``; for example the truncated Fourier series of an exact orbit).
         Default: the linearised solution, then the amplitude homotopy.
+    max_halvings : int
+        The most trial steps of the line search of every Newton iteration of
+        the sweep (the full step, then each halving; Armijo): at every point
+        of natural stepping, the start, a restart, the landing on the range's
+        end, :meth:`~driveline.hbm.sweeps.HBMSweep.at`, and the sampled AFT's arclength corrector;
+        default 30. The exact projection's corrector takes at most 4. The
+        paper states no line search, and the verdicts of Tables 3 and 4 at
+        N = 6 depend on this limit (the design page).
 
     Returns
     -------
@@ -314,7 +328,9 @@ def sweep(
         stability=mode, max_steps=_v.integer("max_steps", max_steps, 1),
         h_min=math.nan if h_min is None else _v.real("h_min", h_min, positive=True),
         h_max=10 * step if h_max is None else _v.real("h_max", h_max, positive=True), restart=bool(restart),
-        stop_on_failure=bool(stop_on_failure), aft=_v.choice("aft", aft, AFT))
+        stop_on_failure=bool(stop_on_failure), aft=_v.choice("aft", aft, AFT),
+        max_halvings=_v.integer("max_halvings", max_halvings, 1,
+                                hint="pass the line search's trial steps per Newton iteration (1: the full step only)"))
     hb0 = HarmonicBalance(system, N, nu, cfg.n_time, cfg.aft)
     cfg = replace(cfg, aft=hb0.aft, h_min=cfg.h_min if h_min is not None else (1e-10 if hb0.aft == "exact" else 1e-6))
     if n_time is not None or hb0.aft == "exact":
@@ -336,7 +352,8 @@ def sweep(
 def _sweep_once(hb: HarmonicBalance, cfg: SweepSettings, progress, guess=None) -> HBMSweep:
     """One sweep at the samples of ``hb`` (see :func:`sweep`)."""
     settings = cfg.record()
-    first = solve(hb.system, cfg.start, tol=cfg.tol, stability=False, hb=hb, guess=guess)
+    first = solve(hb.system, cfg.start, tol=cfg.tol, stability=False, hb=hb, guess=guess,
+                  max_halvings=cfg.max_halvings)
     if not first.success:
         return HBMSweep([], False, SweepStatus.START_FAILED,
                         f"{SWEEP_STATUS[SweepStatus.START_FAILED]} (omega_bar = {cfg.start}): {first.message}",
@@ -420,8 +437,9 @@ def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settin
         path = pseudo_arclength(
             fun, start.coefficients.ravel() / hb.scale, w_start, (w_start, w1), tol=cfg.tol, h0=cfg.step,
             h_min=cfg.h_min, h_max=cfg.h_max, max_steps=cfg.max_steps, max_iter=cfg.max_iter, target_iter=4,
-            progress=progress, stop=collect,
-            **(dict(step_limit=GrazingStep(hb), max_halvings=4) if hb.aft == "exact" else {}),
+            progress=progress, stop=collect, end_halvings=cfg.max_halvings,
+            max_halvings=min(4, cfg.max_halvings) if hb.aft == "exact" else cfg.max_halvings,
+            **(dict(step_limit=GrazingStep(hb)) if hb.aft == "exact" else {}),
         )
         folds += path.folds
         pts += [built[i] if i in built else accepted(hb, u, lam, it, point_settings)
@@ -436,7 +454,8 @@ def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settin
             w_try = w_fail + sign * k * cfg.step
             if (w_try - w1) * sign > 0:
                 break
-            r = solve(hb.system, w_try, guess=pts[-1], tol=cfg.tol, stability=False, hb=hb)
+            r = solve(hb.system, w_try, guess=pts[-1], tol=cfg.tol, stability=False, hb=hb,
+                      max_halvings=cfg.max_halvings)
             if r.success:
                 start, w_start = r, w_try
                 break
@@ -472,12 +491,12 @@ def _natural(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settings
     stopped = False
     for w in grid[1:]:
         w = float(w)
-        nres = newton_at(hb, w, last.coefficients, cfg.tol, cfg.max_iter)
+        nres = newton_at(hb, w, last.coefficients, cfg.tol, cfg.max_iter, max_halvings=cfg.max_halvings)
         got = None
         if nres.success:
             got = _result(hb, nres.x, w, nres, False, settings=point_settings)
         elif cfg.restart:
-            fresh = solve(hb.system, w, tol=cfg.tol, stability=False, hb=hb)
+            fresh = solve(hb.system, w, tol=cfg.tol, stability=False, hb=hb, max_halvings=cfg.max_halvings)
             if fresh.success:
                 failures.append(Failure(w, nres.status, "from the previous point: " + nres.message
                                         + "; recovered by a fresh solve", nres.residual, recovered=True))
