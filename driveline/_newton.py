@@ -21,6 +21,10 @@ LINE_SEARCH = 2
 SINGULAR = 3
 NON_FINITE = 4
 
+#: the line search's trial steps per iteration (the full step, then each halving) unless a caller
+#: passes fewer: the sampled harmonic balance's every Newton solve and corrector (the paper states none)
+MAX_HALVINGS = 30
+
 MESSAGES = {
     CONVERGED: "converged: relative residual below tolerance",
     MAX_ITER: "maximum number of Newton iterations reached",
@@ -53,7 +57,7 @@ def newton(
     x0: NDArray[np.float64],
     tol: float = 1e-10,
     max_iter: int = 30,
-    max_halvings: int = 30,
+    max_halvings: int = MAX_HALVINGS,
     history: bool = False,
 ) -> NewtonResult:
     """Solve ``r(x) = 0`` by Newton's method with a backtracking line search.

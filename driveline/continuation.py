@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _validate as _v
-from ._newton import newton
+from ._newton import MAX_HALVINGS, newton
 
 __all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_change",
            "ORIENT_CONTINUOUS",
@@ -152,7 +152,7 @@ def orientation(Ju: NDArray, Jl: NDArray, t: NDArray) -> float:
 
 
 def correct(fun: Fun, pred: NDArray, t: NDArray, tol: float = 1e-10, max_iter: int = 12,
-            max_halvings: int = 30):
+            max_halvings: int = MAX_HALVINGS):
     """The pseudo-arclength corrector: Newton on ``r(u, lam) = 0`` and ``t . (v - pred) = 0``.
 
     Parameters
@@ -302,11 +302,11 @@ def pseudo_arclength(
     target_iter: int = 4,
     min_cos: float = 0.7,
     progress: Callable[[float], None] | None = None,
-    max_halvings: int = 30,
+    max_halvings: int = MAX_HALVINGS,
     step_limit: Callable[[NDArray, float], float] | None = None,
     t0: NDArray | None = None,
     stop: Callable[[ContinuationPath], str | None] | None = None,
-    end_halvings: int = 30,
+    end_halvings: int = MAX_HALVINGS,
 ) -> ContinuationPath:
     """Follow the solution branch of ``fun(u, lam) = 0`` from ``(u0, lam0)`` across ``span``.
 

@@ -10,7 +10,7 @@ process (one worker) from a new, empty results cache, writes their files to
 ``data/runs/line_search_<LIMIT>/`` (never over the committed reference), and
 prints, for every claim of those chapters, its status in ``data/results/``
 and at the limit, with the Table 3 map's accomplished cells and the why
-chapter's stops. With ``LIMIT`` 30 (the library's) nothing differs: the
+chapter's stops. With ``LIMIT`` 30 (the library's, `_newton.MAX_HALVINGS`) nothing differs: the
 check of the harness. The design page's table ("The Newton line search bears
 on verdicts") comes from runs at 8 and 4 (about 5-7 minutes each here).
 
@@ -56,8 +56,12 @@ def main(argv: list[str]) -> int:
         study = c.study()
         study.write()
         print(f"{c.name}: computed in {time.perf_counter() - t0:.0f} s", flush=True)
-        old, new = pd.read_csv(ref / f"{c.name}_claims.csv"), study.claims
-        for (_, a), (_, b) in zip(old.iterrows(), new.iterrows()):
+        old, new = pd.read_csv(ref / f"{c.name}_claims.csv"), study.claims.set_index("claim")
+        for _, a in old.iterrows():   # each committed claim beside its namesake at the limit
+            b = new.loc[a["claim"]] if a["claim"] in new.index else None
+            if b is None:
+                print(f"  {a['claim']}: {a['status']} -> (not made at this limit)")
+                continue
             print(f"  {a['claim']}: {a['status']} -> {b['status']}" + ("" if a["ours"] == b["ours"] else f"  ({b['ours'][:160]})"))
         if "map" in study.frames:
             cells = study.frames["map"]["accomplished"]
@@ -65,7 +69,7 @@ def main(argv: list[str]) -> int:
                   f"({int(pd.read_csv(ref / f'{c.name}_map.csv')['accomplished'].sum())} in data/results)")
         if "stops" in study.frames:
             print(f"  stops: {len(study.frames['stops'])} ({len(pd.read_csv(ref / f'{c.name}_stops.csv'))} in data/results)")
-        written = {f"{c.name}_{k}.csv" for k in study.files()} | {f"{c.name}_settings.json"}
+        written = set(study.files().values()) | {f"{c.name}_settings.json"}
         differ = {k: v for k, v in regression.compare_dirs(out, ref).items() if k in written}
         print(f"  files that differ from data/results: {len(differ)} of {len(written)}")
     return 0

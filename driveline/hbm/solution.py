@@ -12,8 +12,8 @@ from numpy.typing import NDArray
 
 from .. import _validate as _v
 from .. import response
+from .._newton import MAX_HALVINGS, newton
 from .._newton import MESSAGES as NEWTON_MESSAGES
-from .._newton import newton
 from ..continuation import pseudo_arclength
 from ..response import Status
 from ..system import MechanicalSystem
@@ -249,7 +249,7 @@ def accepted(hb: HarmonicBalance, u: NDArray, lam: float, iters: int, settings: 
 
 
 def newton_at(hb: HarmonicBalance, omega_bar: float, guess: NDArray, tol: float, max_iter: int,
-              history: bool = False, max_halvings: int = 30):
+              history: bool = False, max_halvings: int = MAX_HALVINGS):
     """Newton's method at fixed omega_bar from coefficients ``guess`` (physical units).
 
     The step natural stepping takes (:func:`~driveline.hbm.sweep`). Returns
@@ -300,7 +300,7 @@ def solve(
     stability: bool = True,
     hb: HarmonicBalance | None = None,
     aft: str = "auto",
-    max_halvings: int = 30,
+    max_halvings: int = MAX_HALVINGS,
 ) -> HBMResult:
     """Periodic response at one frequency by harmonic balance.
 

@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 
 from .. import _stability, response
 from .. import _validate as _v
+from .._newton import MAX_HALVINGS
 from ..continuation import MAX_STEPS, STEP_MIN, TURNED_BACK, locate_fold, pseudo_arclength, tangent
 from ..response import Failure, SweepStatus
 from ..system import MechanicalSystem
@@ -122,7 +123,7 @@ class HBMSweep:
             a, b = pts[i], pts[i + 1]
             s = (w - a.omega_bar) / (b.omega_bar - a.omega_bar)
             guess = (1 - s) * a.coefficients + s * b.coefficients
-            nres = newton_at(a.hb, w, guess, tol, max_iter, max_halvings=self.settings.get("max_halvings", 30))
+            nres = newton_at(a.hb, w, guess, tol, max_iter, max_halvings=self.settings.get("max_halvings", MAX_HALVINGS))
             if nres.success:
                 out.append(_result(a.hb, nres.x, w, nres, a.stable is not None))
         return out
@@ -186,7 +187,7 @@ class SweepSettings:
     restart: bool
     stop_on_failure: bool
     aft: str = "auto"
-    max_halvings: int = 30
+    max_halvings: int = MAX_HALVINGS
 
     @property
     def start(self) -> float:
@@ -223,7 +224,7 @@ def sweep(
     progress: Callable[[float], None] | None = None,
     aft: str = "auto",
     guess: NDArray | HBMResult | None = None,
-    max_halvings: int = 30,
+    max_halvings: int = MAX_HALVINGS,
 ) -> HBMSweep:
     """Frequency sweep of the periodic response by harmonic balance.
 
