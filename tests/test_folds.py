@@ -205,3 +205,24 @@ def test_the_cusp_table_when_no_number_of_harmonics_has_a_fold_at_its_start():
     assert tab["eps2_cusp_m"].isna().all() and tab["omega_bar_cusp"].isna().all() and not tab["censored"].any()
     assert (tab["fold_pairs"] == 0).all() and (tab["eps2_bisection_m"] == [1e-9, 2e-8]).all()
     assert set(tab["note"]) == {"no fold at the start: any cusp lies below eps2_start_m"}
+
+
+def test_an_n_without_a_fold_has_every_column_of_the_fold_curves_table():
+    """fold_curves' row for an N whose start sweep has no fold (N = 6 at the committed Table 4 threshold)
+    has every column of a fold's row, NaN where only a fold curve has a value: the table's columns do not
+    depend on whether some N folds (before, a table of such rows only had no nfev, which the Table 4 study
+    drops), in the order of the committed table."""
+    import pandas as pd
+
+    from driveline.paths import DATA_DIR
+    from driveline.studies import cusps
+
+    committed = pd.read_csv(DATA_DIR / "results" / "table4_fold_curves.csv")
+    first = committed.iloc[0]
+    assert first["harmonics"] == 6 and first["fold"] == -1     # the committed table's N = 6 has no fold
+    df = cusps.fold_curves.uncached(thresholds={6: float(first["eps2_threshold_m"])}, workers=1)
+    assert len(df) == 1 and df["fold"].iloc[0] == -1 and df["folds_at_start"].iloc[0] == 0
+    written = df.drop(columns=["seconds", "sweep_seconds", "nfev"])    # as the Table 4 study writes it
+    assert list(written.columns) == list(committed.columns)
+    assert written[list(cusps._FOLD_ONLY[:-1])].isna().all(axis=None)
+    assert cusps.cusp_table(df)["eps2_cusp_m"].isna().all()

@@ -112,6 +112,11 @@ def _partner(curve, mu0: float, starts: list[float]) -> tuple[int, float]:
     return j, float(gaps[j])
 
 
+#: the columns of :func:`fold_curves` that only a fold's row has values in (NaN in an N's row without a fold)
+_FOLD_ONLY = ("omega_bar_start", "kind", "cusps", "eps2_cusp_m", "omega_bar_cusp", "cusp_bracket_log10",
+              "cusp_located", "eps2_reached_m", "partner", "partner_gap", "points", "renewals", "nfev")
+
+
 def _cusps_task(params: DrivelineParams, harmonics: int, eps2_start: float, eps2_threshold: float,
                 max_steps: int) -> list[dict[str, Any]]:
     """Every fold of the N-harmonic branch at ``eps2_start`` continued in log10(eps2): one row per fold
@@ -128,7 +133,10 @@ def _cusps_task(params: DrivelineParams, harmonics: int, eps2_start: float, eps2
               "n_time": nt, "sweep_status": int(sw.status), "folds_at_start": len(fd),
               "folds_at_threshold": len(at_thr), "sweep_seconds": time.perf_counter() - t0}
     if not len(fd):
-        return [{**common, "fold": -1, "status": -1, "message": "no fold at the start", "seconds": 0.0}]
+        # every column of a fold's row (NaN: there is no fold curve), so that the table has the same columns
+        # whether or not some N has a fold
+        return [{**common, "fold": -1, "status": -1, "message": "no fold at the start", "seconds": 0.0,
+                 **dict.fromkeys(_FOLD_ONLY, math.nan)}]
     T = hbm.tangents(sw)
     fun1 = sw.points[0].hb.scaled()
     prob = ModelIIIFolds(params, N, nt)
