@@ -4,7 +4,6 @@ call, equal to the study's defaults (so the book shows the defaults and `run -p`
 import inspect
 import re
 
-import nbformat
 import pytest
 
 from driveline import REPO_ROOT
@@ -16,6 +15,8 @@ NOT_PARAMETERS = {"params", "workers"}  # the paper's parameters object; the mac
 
 @pytest.mark.parametrize("chapter", REGISTRY, ids=lambda c: c.name)
 def test_every_chapter_begins_with_its_parameters(chapter):
+    import nbformat  # here, not at the top: its import takes seconds, which every worker's collection would pay
+
     nb = nbformat.read(REPO_ROOT / "book" / f"{chapter.notebook}.ipynb", as_version=4)
     code = [i for i, c in enumerate(nb.cells) if c.cell_type == "code"]
     tagged = [i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", [])]
