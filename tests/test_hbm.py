@@ -424,6 +424,10 @@ def test_the_line_search_limit_is_a_setting_of_the_sweep(p):
     assert 0 < len(strict.points) < len(full.points)
     for a, b in zip(strict.points, full.points):
         assert a.omega_bar == b.omega_bar and np.array_equal(a.coefficients, b.coefficients)
+    # every point records the limit it was solved with, the first (a fresh solve) too
+    assert {q.settings["max_halvings"] for q in strict.points} == {8}
+    assert {q.settings["max_halvings"] for q in full.points} == {30}
+    assert hbm.solve(sys_, 0.8, harmonics=6, max_halvings=5, stability=False).settings["max_halvings"] == 5
 
 
 def test_not_a_system_raises():

@@ -353,7 +353,7 @@ def solve(
     max_halvings = _v.integer("max_halvings", max_halvings, 1,
                               hint="pass the line search's trial steps per Newton iteration (1: the full step only)")
     hb = HarmonicBalance(system, harmonics, nu, n_time, aft) if hb is None else hb
-    settings = {"tol": tol, "max_iter": max_iter}
+    settings = {"tol": tol, "max_iter": max_iter, "max_halvings": max_halvings}
     fun = hb.scaled(omega_bar=omega_bar)
     f = lambda u, jac=True: fun(u, 1.0, jac)[:2]  # noqa: E731
     done = {"t_start": t_start, "settings": settings}

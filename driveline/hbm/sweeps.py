@@ -418,7 +418,7 @@ def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settin
     fun = hb.scaled()
     w1 = cfg.end
     sign = 1.0 if w1 > cfg.start else -1.0
-    point_settings = {"tol": cfg.tol, "max_iter": cfg.max_iter}
+    point_settings = {"tol": cfg.tol, "max_iter": cfg.max_iter, "max_halvings": cfg.max_halvings}
     pts: list[HBMResult] = []
     failures: list[Failure] = []
     folds: list[float] = []
@@ -484,7 +484,7 @@ def _natural(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settings
     if abs(grid[-1] - w1) > 1e-12:
         grid = np.append(grid, w1)
     settings["grid_points"] = len(grid)
-    point_settings = {"tol": cfg.tol, "max_iter": cfg.max_iter}
+    point_settings = {"tol": cfg.tol, "max_iter": cfg.max_iter, "max_halvings": cfg.max_halvings}
     pts = [first]
     segments = [0]
     failures: list[Failure] = []
