@@ -430,6 +430,15 @@ def test_the_line_search_limit_is_a_setting_of_the_sweep(p):
     assert hbm.solve(sys_, 0.8, harmonics=6, max_halvings=5, stability=False).settings["max_halvings"] == 5
 
 
+def test_a_sweeps_points_record_the_iterations_they_were_solved_with(p):
+    """The first point of a sweep is a fresh solve (hbm.solve's 40 iterations), the others take the sweep's
+    max_iter, and each point's settings say which (as the sweep's docstring does)."""
+    sw = hbm.sweep(dl.Driveline(p), (0.5, 0.52), harmonics=6, method="natural", step=0.01, max_iter=8,
+                   stability=False)
+    assert sw.success and len(sw.points) == 3 and sw.settings["max_iter"] == 8
+    assert [q.settings["max_iter"] for q in sw.points] == [40, 8, 8]
+
+
 def test_not_a_system_raises():
     with pytest.raises(ValueError, match="system must be a system of the protocol"):
         hbm.HarmonicBalance(object(), 3)

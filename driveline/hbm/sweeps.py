@@ -251,7 +251,9 @@ def sweep(
     step : float, optional
         Initial (arclength) or fixed (natural) step in omega_bar; default 0.005.
     tol, max_iter
-        Newton tolerance on ``||R||/||F||`` and iterations per point.
+        Newton tolerance on ``||R||/||F||`` and iterations per point. The first point is a fresh
+        :func:`~driveline.hbm.solve` (its 40 iterations and, failing that, its homotopy; a point's
+        ``settings`` record what it was solved with).
     stability : bool or {"auto", "adaptive", "every"}
         Hill stability of every point. ``"adaptive"``: the exponents are
         evaluated wherever the stability could change (see
