@@ -180,7 +180,7 @@ def table4_params(params: DrivelineParams, harmonics: int) -> DrivelineParams:
     """
     e = paper_table4()[harmonics]
     n = params.n
-    while (n - 1) * e >= 0.5 * params.b:
+    while e >= ModelIII.eps2_limit(params.b, n):     # outside Model III's domain at this n
         n -= 2
     return params.replace(eps2=e, n=n)
 
