@@ -114,9 +114,10 @@ def test_registry_chapters_are_in_the_book_and_results():
             assert f.endswith("_timing.csv") or (RESULTS / f).exists(), f"{f} is not in data/results"
         for t in c.tests:
             assert (REPO_ROOT / t).exists(), t
-    # and every committed results file belongs to a chapter
+    # and every committed results file belongs to a chapter (a build's timings, book_timing.csv among them,
+    # lie beside them after `make book` and are never committed: .gitignore)
     files = {f for c in REGISTRY for f in c.result_files}
-    committed = {p.name for p in RESULTS.glob("*.csv")}
+    committed = {p.name for p in RESULTS.glob("*.csv") if not p.name.endswith("_timing.csv")}
     assert committed <= files, sorted(committed - files)
 
 
