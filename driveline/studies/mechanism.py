@@ -668,13 +668,13 @@ def findings(study: Study) -> str:
             + f" The exact branch has {len(graz)} grazings (contacts born "
             f"or vanishing in the period) in [{RANGE[0]:g}, {RANGE[1]:g}]. Of the {len(st)} stops, {int((~g).sum())} "
             f"have no grazing inside the failing step, neither of the exact branch nor of the HBM branch's own "
-            f"crossings of $\\pm b/2$; at {int((g & c).sum())} a grazing lies inside it and a remedy steps across "
+            f"crossings of ±b/2; at {int((g & c).sum())} a grazing lies inside it and a remedy steps across "
             f"it on the same sheet, which refutes it as the cause there; {int((g & ~c).sum())} have a grazing "
             "inside the failing step that no remedy passes"
             + (" (all of them *fold* stops)" if (g & ~c).any() and (st.loc[g & ~c, "mechanism"] == "fold").all()
                else "")
             + f". The nearest exact grazing lies between {np.nanmin(near):.3g} and {np.nanmax(near):.3g} "
-            "in $\\bar\\omega$ from the failing frequency.")
+            "in omega_bar from the failing frequency.")
     if len(fo):
         n_f = fo.groupby("harmonics").size().reindex(se["harmonics"], fill_value=0)
         sh = fr.get("sheets", pd.DataFrame())
@@ -697,7 +697,7 @@ def findings(study: Study) -> str:
             + (f" ({int((~ch['crossing_resolved'].astype(bool)).sum())} of them with no multiplier within "
                f"{RESOLVED:g} of the unit circle at the located change: the count jumps there, and the kind is not "
                "a crossing's)" if "crossing_resolved" in ch and (~ch["crossing_resolved"].astype(bool)).any() else "")
-            + f". {at} of the {len(ch)} lie within {se['fold_match']:g} in $\\bar\\omega$ of a located fold "
+            + f". {at} of the {len(ch)} lie within {se['fold_match']:g} in omega_bar of a located fold "
             f"(the largest distance: {ch['fold_distance'].max():.2g}); "
             + ("every stability change is a fold." if at == len(ch) and kinds.get("fold", 0) == len(ch) else
                "so not every stability change is a fold.") + " Table `bifurcations`.")
