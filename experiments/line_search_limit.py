@@ -2,7 +2,7 @@
 
 Every Newton solve of the harmonic balance halves a step that does not reduce
 the residual (Armijo), trying at most 30 steps with the sampled AFT (the
-exact projection's arclength corrector 4). The paper states no line search,
+exact projection's arclength corrector and the homotopy's 4). The paper states no line search,
 and the book does not vary this limit. This script computes the studies of
 the chapters asked for (default: table3, table4, why) with every call of
 ``driveline._newton._newton`` given at most ``LIMIT`` trial steps, in this

@@ -203,6 +203,11 @@ class SweepSettings:
         d["omega_bar"] = tuple(self.omega_bar)
         return d
 
+    def point_record(self) -> dict[str, Any]:
+        """What each point after the first is solved with, as its ``settings`` dict (the first is a fresh
+        :func:`~driveline.hbm.solve`, which records its own)."""
+        return {"tol": self.tol, "max_iter": self.max_iter, "max_halvings": self.max_halvings}
+
 
 def sweep(
     system: MechanicalSystem,
@@ -420,7 +425,7 @@ def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settin
     fun = hb.scaled()
     w1 = cfg.end
     sign = 1.0 if w1 > cfg.start else -1.0
-    point_settings = {"tol": cfg.tol, "max_iter": cfg.max_iter, "max_halvings": cfg.max_halvings}
+    point_settings = cfg.point_record()
     pts: list[HBMResult] = []
     failures: list[Failure] = []
     folds: list[float] = []
@@ -486,7 +491,7 @@ def _natural(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settings
     if abs(grid[-1] - w1) > 1e-12:
         grid = np.append(grid, w1)
     settings["grid_points"] = len(grid)
-    point_settings = {"tol": cfg.tol, "max_iter": cfg.max_iter, "max_halvings": cfg.max_halvings}
+    point_settings = cfg.point_record()
     pts = [first]
     segments = [0]
     failures: list[Failure] = []
