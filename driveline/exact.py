@@ -65,14 +65,59 @@ RESULT_STATUS = {
     Status.MAX_ITER: "shooting did not converge within max_iter",
     Status.CHATTERING: "chattering: more events in one period than max_events",
     Status.NON_FINITE: "the state became non-finite",
+    Status.UNVERIFIED: "the converged orbit failed its verification",
 }
 
 #: ExactSweep.status: what each value means
 SWEEP_STATUS = response.POINT_SWEEP_STATUS
 
 
+#: a stiffness (as a squared frequency) or damping rate below this fraction of the system's own
+#: scale, in mass-normalised coordinates, is zero: what rounding leaves of an exact zero
+_RIGID_TOL = 1e-13
+
+
+def _rigid_motions(M: NDArray, K: NDArray, C: NDArray) -> tuple[NDArray, NDArray] | None:
+    """The motions of a regime that no stiffness and no damping hold, and their complement.
+
+    In the mass-normalised coordinates ``L^-1 x`` (``M = L L^T``) the stiffness and damping
+    are symmetric; a rigid motion is a common null vector of both (to rounding, below
+    ``_RIGID_TOL`` of the largest squared frequency and of the largest of the damping rate and
+    the fastest frequency). Returns ``(R, Q)``: the rigid motions ``R`` (n x m) and a complement
+    ``Q`` (n x (n - m)), both mass-orthonormal and mass-orthogonal to each other, or None when
+    there is no rigid motion (the regime's matrix ``A`` is then diagonalisable).
+    """
+    L = np.linalg.cholesky(M)
+    Li = np.linalg.inv(L)
+    Kt = Li @ K @ Li.T
+    Ct = Li @ C @ Li.T
+    wk, Zk = np.linalg.eigh(0.5 * (Kt + Kt.T))
+    k_scale = float(np.max(np.abs(wk), initial=0.0))
+    free = Zk[:, np.abs(wk) <= _RIGID_TOL * k_scale]
+    if not free.shape[1]:
+        return None
+    c_scale = max(float(np.max(np.abs(np.linalg.eigvalsh(0.5 * (Ct + Ct.T))), initial=0.0)),
+                  math.sqrt(k_scale))
+    wc, Zc = np.linalg.eigh(free.T @ (0.5 * (Ct + Ct.T)) @ free)
+    r = free @ Zc[:, np.abs(wc) <= _RIGID_TOL * c_scale]
+    if not r.shape[1]:
+        return None
+    wp, Zp = np.linalg.eigh(np.eye(M.shape[0]) - r @ r.T)
+    q = Zp[:, wp > 0.5]
+    return Li.T @ r, Li.T @ q
+
+
 class _Mode:
-    """One linear regime: every element on one piece of its law."""
+    """One linear regime: every element on one piece of its law.
+
+    Its closed form is modal: ``y = V q`` with ``q' = lam q + beta(t)``. Where a part of the
+    system moves freely in this regime, held by no stiffness and no damping (a flywheel and a
+    gear between a clutch spring and an open backlash), ``A`` is not diagonalisable: each such
+    rigid motion is a Jordan pair of the zero eigenvalue, ``a' = adot + beta_a``,
+    ``adot' = beta_adot``, whose position row is marked by ``jp`` (the index of its rate's row;
+    -1 elsewhere) and carries the terms ``c_adot tau`` and ``beta_adot tau^2 / 2``. The rigid
+    motions are split off exactly (:func:`_rigid_motions`) and the rest is diagonalised.
+    """
 
     def __init__(self, ex: "_Exact", pieces: tuple[int, ...]) -> None:
         n = ex.n
@@ -86,17 +131,56 @@ class _Mode:
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -ex.Minv @ K
         A[n:, n:] = -ex.Minv @ ex.C
-        # balance first (an exact diagonal scaling by powers of two): the eigenvectors of the
-        # contact modes are then well conditioned (cond 5 instead of 7e4 for the driveline)
-        Ab, (dsc, _) = sla.matrix_balance(A, permute=False, separate=True)
-        lam, Vb = np.linalg.eig(Ab)
-        scale = np.max(np.abs(lam))
-        zero = np.abs(lam) < 1e-10 * scale
-        lam = np.where(zero, 0.0, lam)
-        V = dsc[:, None] * Vb
+        jp = np.full(2 * n, -1, dtype=np.int64)
+        rigid = _rigid_motions(ex.M, K, ex.C)
+        if rigid is None:
+            # balance first (an exact diagonal scaling by powers of two): the eigenvectors of the
+            # contact modes are then well conditioned (cond 5 instead of 7e4 for the driveline)
+            Ab, (dsc, _) = sla.matrix_balance(A, permute=False, separate=True)
+            lam, Vb = np.linalg.eig(Ab)
+            scale = np.max(np.abs(lam))
+            zero = np.abs(lam) < 1e-10 * scale
+            lam = np.where(zero, 0.0, lam)
+            V = dsc[:, None] * Vb
+            Vinv = np.linalg.inv(Vb) / dsc[None, :]
+        else:
+            # x = R a + Q b (R^T M R = I, Q^T M Q = I, Q^T M R = 0, K R = C R = 0): the rigid
+            # motions a are free of the rest, which is diagonalised in its own coordinates b
+            R, Q = rigid
+            m, nb = R.shape[1], 2 * Q.shape[1]
+            lam_b = np.zeros(0, dtype=complex)
+            Vbb = np.zeros((0, 0), dtype=complex)
+            dsc = np.ones(0)
+            if nb:
+                Ared = np.zeros((nb, nb))
+                Ared[:nb // 2, nb // 2:] = np.eye(nb // 2)
+                Ared[nb // 2:, :nb // 2] = -Q.T @ K @ Q
+                Ared[nb // 2:, nb // 2:] = -Q.T @ ex.C @ Q
+                Ab, (dsc, _) = sla.matrix_balance(Ared, permute=False, separate=True)
+                lam_b, Vbb = np.linalg.eig(Ab)
+            scale = float(np.max(np.abs(lam_b), initial=0.0))
+            zero_b = np.abs(lam_b) < 1e-10 * scale
+            lam = np.concatenate([np.where(zero_b, 0.0, lam_b), np.zeros(2 * m)])
+            zero = np.concatenate([zero_b, np.ones(2 * m, dtype=bool)])
+            Vb = dsc[:, None] * Vbb
+            V = np.zeros((2 * n, 2 * n), dtype=complex)
+            V[:n, :nb] = Q @ Vb[:nb // 2]
+            V[n:, :nb] = Q @ Vb[nb // 2:]
+            V[:n, nb:nb + m] = R
+            V[n:, nb + m:] = R
+            Vinv = np.zeros((2 * n, 2 * n), dtype=complex)
+            if nb:
+                QM = Q.T @ ex.M
+                Vinv[:nb] = (np.linalg.inv(Vbb) / dsc[None, :]) @ np.block(
+                    [[QM, np.zeros_like(QM)], [np.zeros_like(QM), QM]])
+            RM = R.T @ ex.M
+            Vinv[nb:nb + m, :n] = RM
+            Vinv[nb + m:, n:] = RM
+            jp[nb:nb + m] = np.arange(nb + m, nb + 2 * m)
         self.pieces, self.A, self.lam, self.V = pieces, A, lam, V
-        self.Vinv = np.linalg.inv(Vb) / dsc[None, :]
+        self.Vinv = Vinv
         self.zero = zero
+        self.jp = jp
         self.K, self.offset = K, offset
         self.ax = ex.D @ V[:n]                       # element deflections from modal coordinates
         self.fastest = float(scale)
@@ -126,6 +210,11 @@ class _Mode:
                 cols.append(b / (1j * kk * omega - lam))
         self.nu = np.array(nus)
         self.P = np.ascontiguousarray(np.array(cols).T)   # (2n, n_nu)
+        pos = np.flatnonzero(self.jp >= 0)
+        rate = self.jp[pos]
+        inu = 1j * self.nu[1:]
+        # a rigid motion's position also integrates its rate's particular solution: P_a += P_adot / (i nu)
+        self.P[pos, 1:] += self.P[rate, 1:] / inu[None, :]
         # the omega-sensitivity's particular solution: the forcing beta e^{i k omega t} differentiated in
         # omega is beta (i k t) e^{i k omega t}, whose particular solution is P (i k) (t - 1/(i nu - lam))
         ik = 1j * np.array(ks, dtype=float)
@@ -133,6 +222,8 @@ class _Mode:
         denom = np.where(ik[None, :] == 0, 1.0, denom)
         self._Sik = self.P * ik[None, :]
         self._Sik_d = self._Sik / denom
+        # (a rigid position: the integral of its rate's, P_a (i k) (t - d) - P_adot (i k) d^2, d = 1/(i nu))
+        self._Sik_d[pos, 1:] += self._Sik[rate, 1:] / inu[None, :] ** 2
         self.secular = np.where(self.zero, self.beta0, 0.0)
         self._omega = omega
 
@@ -148,6 +239,11 @@ class _Mode:
         en = np.exp(1j * (self.nu[:, None] * (t0 + tau)[None, :]))
         q = c[:, None] * el + self.P @ en + self.secular[:, None] * tau[None, :]
         qd = (self.lam * c)[:, None] * el + (self.P * (1j * self.nu)) @ en + self.secular[:, None]
+        pos = np.flatnonzero(self.jp >= 0)
+        if pos.size:                                  # the rigid motions' c_adot tau + beta_adot tau^2 / 2
+            rate = self.jp[pos]
+            q[pos] += c[rate, None] * tau[None, :] + 0.5 * self.secular[rate, None] * tau[None, :] ** 2
+            qd[pos] += c[rate, None] + self.secular[rate, None] * tau[None, :]
         return q, qd
 
     def state(self, c: NDArray, t0: float, tau: NDArray) -> tuple[NDArray, NDArray]:
@@ -162,7 +258,12 @@ class _Mode:
 
     def transition(self, tau: float) -> NDArray:
         """The segment's transition matrix exp(A tau)."""
-        return (self.V @ (np.exp(self.lam * tau)[:, None] * self.Vinv)).real
+        pos = np.flatnonzero(self.jp >= 0)
+        if not pos.size:
+            return (self.V @ (np.exp(self.lam * tau)[:, None] * self.Vinv)).real
+        E = np.diag(np.exp(self.lam * tau))
+        E[pos, self.jp[pos]] = tau                    # a rigid motion's position gains its rate times tau
+        return (self.V @ (E @ self.Vinv)).real
 
 
 class _Exact:
@@ -240,14 +341,17 @@ class _Exact:
             for m in ms:
                 m.at_frequency(omega)
 
+            # the samples of a segment follow its fastest eigenvalue or the highest forcing frequency
+            nu_max = float(np.max(np.abs(ms[0].nu)))
+
             def cx(f):
                 return np.ascontiguousarray(np.array([f(m) for m in ms], dtype=np.complex128))
 
             arrays = (cx(lambda m: m.lam), cx(lambda m: m.V), cx(lambda m: m.Vinv), cx(lambda m: m.P),
                       np.ascontiguousarray(ms[0].nu, dtype=float), cx(lambda m: m.secular),
                       cx(lambda m: m._Sik), cx(lambda m: m._Sik_d), cx(lambda m: m.ax),
-                      np.array([m.fastest for m in ms]), np.array([m.K for m in ms]),
-                      np.array([m.offset for m in ms]))
+                      np.array([max(m.fastest, nu_max) for m in ms]), np.array([m.K for m in ms]),
+                      np.array([m.offset for m in ms]), np.array([m.jp for m in ms], dtype=np.int64))
             self._stack = (omega, arrays)
         return self._stack[1]
 
@@ -279,8 +383,9 @@ _EPS = 4 * np.finfo(float).eps
 
 
 @njit(cache=True)
-def _deflection_at(tau, t0, lam, c, P, nu, sec, a):
-    """w, dw/dt, d2w/dt2 of one element at t0 + tau from the modal closed form."""
+def _deflection_at(tau, t0, lam, c, P, nu, sec, a, jp):
+    """w, dw/dt, d2w/dt2 of one element at t0 + tau from the modal closed form (``jp``: the rigid
+    motions' rate rows, :class:`_Mode`)."""
     m = lam.size
     nn = nu.size
     en = np.empty(nn, dtype=np.complex128)
@@ -294,6 +399,11 @@ def _deflection_at(tau, t0, lam, c, P, nu, sec, a):
         q = c[j] * el + sec[j] * tau
         qd = lam[j] * c[j] * el + sec[j]
         qdd = lam[j] * lam[j] * c[j] * el
+        p = jp[j]
+        if p >= 0:
+            q += c[p] * tau + 0.5 * sec[p] * tau * tau
+            qd += c[p] + sec[p] * tau
+            qdd += sec[p]
         for v in range(nn):
             iv = 1j * nu[v]
             q += P[j, v] * en[v]
@@ -306,7 +416,7 @@ def _deflection_at(tau, t0, lam, c, P, nu, sec, a):
 
 
 @njit(cache=True)
-def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a):
+def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a, jp):
     """w and dw/dt of one element at t0 + tau on the grid tau = linspace(0, tau_max, m).
 
     The exponentials advance by one multiplication per sample (the grid is
@@ -338,6 +448,16 @@ def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a):
     s0 = 0.0
     for j in range(nl):
         s0 += (a[j] * sec[j]).real
+    # the rigid motions' terms, s1 tau + s2 tau^2 (:class:`_Mode`)
+    s1 = 0.0
+    s2 = 0.0
+    rigid = False
+    for j in range(nl):
+        p = jp[j]
+        if p >= 0:
+            rigid = True
+            s1 += (a[j] * c[p]).real
+            s2 += 0.5 * (a[j] * sec[p]).real
     w = np.empty(m)
     wd = np.empty(m)
     for i in range(m):
@@ -353,31 +473,35 @@ def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a):
             en[v] *= rn[v]
         w[i] = q + s0 * (i * h)
         wd[i] = qd
+        if rigid:
+            tau = i * h
+            w[i] += s1 * tau + s2 * tau * tau
+            wd[i] += s1 + 2.0 * s2 * tau
     return w, wd
 
 
 @njit(cache=True)
-def _g_at(tau, t0, lam, c, P, nu, sec, a, level, side, rate):
+def _g_at(tau, t0, lam, c, P, nu, sec, a, jp, level, side, rate):
     """g = side (level - w) and its derivative (rate = False), or g' and g'' (rate = True)."""
-    w, wd, wdd = _deflection_at(tau, t0, lam, c, P, nu, sec, a)
+    w, wd, wdd = _deflection_at(tau, t0, lam, c, P, nu, sec, a, jp)
     if rate:
         return -side * wd, -side * wdd
     return side * (level - w), -side * wd
 
 
 @njit(cache=True)
-def _bracketed_root(lo, hi, t0, lam, c, P, nu, sec, a, level, side, rate):
+def _bracketed_root(lo, hi, t0, lam, c, P, nu, sec, a, jp, level, side, rate):
     """The root of g (or of g', with rate) in [lo, hi], where it changes sign: Newton's method
     safeguarded by bisection, to the resolution of double precision in tau."""
-    flo, _ = _g_at(lo, t0, lam, c, P, nu, sec, a, level, side, rate)
-    fhi, _ = _g_at(hi, t0, lam, c, P, nu, sec, a, level, side, rate)
+    flo, _ = _g_at(lo, t0, lam, c, P, nu, sec, a, jp, level, side, rate)
+    fhi, _ = _g_at(hi, t0, lam, c, P, nu, sec, a, jp, level, side, rate)
     if flo == 0.0:
         return lo
     if fhi == 0.0:
         return hi
     x = 0.5 * (lo + hi)
     for _ in range(200):
-        f, df = _g_at(x, t0, lam, c, P, nu, sec, a, level, side, rate)
+        f, df = _g_at(x, t0, lam, c, P, nu, sec, a, jp, level, side, rate)
         if f == 0.0:
             return x
         if (f > 0.0) == (flo > 0.0):
@@ -419,11 +543,11 @@ def _sign(x):
 
 
 @njit(cache=True)
-def _rate_zeros(tau_max, m, t0, lam, c, P, nu, sec, a):
+def _rate_zeros(tau_max, m, t0, lam, c, P, nu, sec, a, jp):
     """The values of ``w = a . q`` at both ends of a segment and at every zero of its rate inside it (the
     candidates for its extremes): the grid of ``m`` samples, a sign change of the rate between two samples
     refined to the resolution of double precision."""
-    x, xd = _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a)
+    x, xd = _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a, jp)
     out = np.empty(m + 1)
     out[0] = x[0]
     out[1] = x[m - 1]
@@ -431,8 +555,8 @@ def _rate_zeros(tau_max, m, t0, lam, c, P, nu, sec, a):
     for j in range(m - 1):
         if _sign(xd[j]) != _sign(xd[j + 1]):
             s_ = _bracketed_root(_grid_point(j, m, tau_max), _grid_point(j + 1, m, tau_max),
-                                 t0, lam, c, P, nu, sec, a, 0.0, -1.0, True)
-            out[k] = _deflection_at(s_, t0, lam, c, P, nu, sec, a)[0]
+                                 t0, lam, c, P, nu, sec, a, jp, 0.0, -1.0, True)
+            out[k] = _deflection_at(s_, t0, lam, c, P, nu, sec, a, jp)[0]
             k += 1
     return out[:k]
 
@@ -445,8 +569,8 @@ def _samples(tau, fastest):
 
 
 def _grid_size(mode: _Mode, tau: float) -> int:
-    """:func:`_samples` of a segment of length ``tau`` in a mode."""
-    return int(_samples(tau, mode.fastest))
+    """:func:`_samples` of a segment of length ``tau`` in a mode (at its last frequency)."""
+    return int(_samples(tau, max(mode.fastest, float(np.max(np.abs(mode.nu))))))
 
 
 def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
@@ -465,7 +589,7 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
     """
     fresh_e, fresh_level = (-1, 0.0) if fresh is None else (int(fresh[0]), float(fresh[1]))
     found, hit, e, side, tt = _event_search(
-        tau_max, _grid_size(mode, tau_max), t0, mode.lam, c, mode.P, mode.nu, mode.secular,
+        tau_max, _grid_size(mode, tau_max), t0, mode.lam, c, mode.P, mode.nu, mode.secular, mode.jp,
         np.ascontiguousarray(mode.ax), ex._breaks_pad, ex._nbreaks, np.asarray(mode.pieces, dtype=np.int64),
         fresh_e, fresh_level)
     for row in tt:
@@ -474,7 +598,7 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
 
 
 @njit(cache=True)
-def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, pieces, fresh_e, fresh_level):
+def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, jp, ax, breaks, nbreaks, pieces, fresh_e, fresh_level):
     """:func:`_first_event` compiled: (found, tau, element, side, touches (rows t, element, level, g)).
 
     The same steps in the same order as the search written with NumPy arrays (each sample's
@@ -490,7 +614,7 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, 
     for e in range(ne):
         i = pieces[e]
         a = ax[e]
-        w_all, wd_all = _deflection_grid(tau_max, n_grid, t0, lam, c, P, nu, sec, a)
+        w_all, wd_all = _deflection_grid(tau_max, n_grid, t0, lam, c, P, nu, sec, a, jp)
         for s_ in range(2):
             side = -1 if s_ == 0 else 1
             idx = i - 1 if s_ == 0 else i
@@ -510,18 +634,37 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, 
                     break
             hit = 0.0
             have = False
+            if is_fresh and k_out > 0 and gd[0] > 0 and gd[1] > 0:
+                # a crossing left at a rate near zero (next to a grazing) can come back and leave again
+                # within the first sample interval, as a parabola g'(0) tau + g''(0) tau^2 / 2 does: the
+                # rate's two sign changes there are found from its Taylor estimate, and a minimum of g
+                # that reaches the boundary is an event
+                h1 = _grid_point(1, n_grid, tau_max)
+                d1, d2 = _g_at(0.0, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                if d2 < 0.0 and d1 > 0.0 and -d1 / d2 < h1:
+                    ta = -d1 / d2
+                    while ta < h1 and _g_at(ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)[0] >= 0.0:
+                        ta *= 2.0
+                    if ta < h1:
+                        smax = _bracketed_root(0.0, ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                        smin = _bracketed_root(ta, h1, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                        if _g_at(smin, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0] <= 0.0:
+                            hit = _bracketed_root(smax, smin, t0, lam, c, P, nu, sec, a, jp, level, side, False)
+                            have = True
             # minima of g between samples, before the first sample outside
             for k in range(n_grid - 1):
+                if have:
+                    break
                 if not (gd[k] < 0 and gd[k + 1] > 0):
                     continue
                 if k >= k_out:
                     break
                 sm = _bracketed_root(_grid_point(k, n_grid, tau_max), _grid_point(k + 1, n_grid, tau_max),
-                                     t0, lam, c, P, nu, sec, a, level, side, True)
-                gm = _g_at(sm, t0, lam, c, P, nu, sec, a, level, side, False)[0]
+                                     t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                gm = _g_at(sm, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0]
                 if gm <= 0.0:
-                    hit = _bracketed_root(_grid_point(k, n_grid, tau_max), sm, t0, lam, c, P, nu, sec, a, level,
-                                          side, False) if g[k] > 0 else sm
+                    hit = _bracketed_root(_grid_point(k, n_grid, tau_max), sm, t0, lam, c, P, nu, sec, a, jp,
+                                          level, side, False) if g[k] > 0 else sm
                     have = True
                     break
                 if gm < 1e-9 * max(abs(level), 1e-300):
@@ -538,12 +681,12 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, 
                     # bracket from the maximum of g in between
                     if gd[0] > 0 and gd[1] < 0:
                         lo = _bracketed_root(_grid_point(0, n_grid, tau_max), _grid_point(1, n_grid, tau_max),
-                                             t0, lam, c, P, nu, sec, a, level, side, True)
-                    if _g_at(lo, t0, lam, c, P, nu, sec, a, level, side, False)[0] <= 0.0:
+                                             t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                    if _g_at(lo, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0] <= 0.0:
                         continue                             # never left: a grazing start
-                glo = _g_at(lo, t0, lam, c, P, nu, sec, a, level, side, False)[0]
-                hit = _bracketed_root(lo, _grid_point(k + 1, n_grid, tau_max), t0, lam, c, P, nu, sec, a, level,
-                                      side, False) if glo > 0 else lo
+                glo = _g_at(lo, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0]
+                hit = _bracketed_root(lo, _grid_point(k + 1, n_grid, tau_max), t0, lam, c, P, nu, sec, a, jp,
+                                      level, side, False) if glo > 0 else lo
                 have = True
             if have and (not found or hit < best):
                 found, best, best_e, best_side = True, hit, e, side
@@ -551,9 +694,10 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, ax, breaks, nbreaks, 
 
 
 @njit(cache=True)
-def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, Phi, S):
+def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, jp, c, e0, t, tau, monodromy, Phi, S):
     """The end of one segment of :func:`_march`: the state and its rate at t + tau, the monodromy and the
-    omega-sensitivity carried through it, and whether the state is finite."""
+    omega-sensitivity carried through it, and whether the state is finite (``jp``: the rigid motions'
+    rate rows, :class:`_Mode`)."""
     n2 = lam.size
     nn = nu.size
     el = np.empty(n2, dtype=np.complex128)
@@ -574,6 +718,10 @@ def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, 
             a2 += P[j, v] * ien[v]
         q[j] = c[j] * el[j] + a1 + sec[j] * tau
         qd[j] = (lam[j] * c[j]) * el[j] + a2 + sec[j]
+        p = jp[j]
+        if p >= 0:
+            q[j] += c[p] * tau + 0.5 * sec[p] * tau * tau
+            qd[j] += c[p] + sec[p] * tau
     y_new = np.empty(n2)
     yd_last = np.empty(n2)
     finite = True
@@ -595,6 +743,8 @@ def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, 
                 acc = 0j
                 for j in range(n2):
                     acc += V[r, j] * (el[j] * Vinv[j, k])
+                    if jp[j] >= 0:
+                        acc += V[r, j] * (tau * Vinv[jp[j], k])
                 Tr[r, k] = acc.real
         Phi_new = np.zeros((n2, n2))
         for r in range(n2):
@@ -608,6 +758,7 @@ def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, 
         for v in range(nn):
             ea[v] = cmath.exp(1j * nu[v] * (t + tau))
         w_ = np.empty(n2, dtype=np.complex128)
+        u_ = np.empty(n2, dtype=np.complex128)
         for j in range(n2):
             s0 = 0j
             for k in range(n2):
@@ -618,7 +769,11 @@ def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, 
                 a2 += Sikd[j, v] * e0[v]
                 b1 += Sik[j, v] * ((t + tau) * ea[v])
                 b2 += Sikd[j, v] * ea[v]
-            w_[j] = el[j] * (s0 - (a1 - a2)) + (b1 - b2)
+            u_[j] = s0 - (a1 - a2)
+            w_[j] = el[j] * u_[j] + (b1 - b2)
+        for j in range(n2):                  # a rigid motion's position gains its rate's part times tau
+            if jp[j] >= 0:
+                w_[j] += tau * u_[jp[j]]
         S = np.empty(n2)
         for r in range(n2):
             acc = 0j
@@ -630,7 +785,7 @@ def _segment_end(lam, V, Vinv, P, nu, sec, Sik, Sikd, c, e0, t, tau, monodromy, 
 
 @njit(cache=True)
 def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, ax_s, fastest_s, K_s, off_s,
-           Minv, D, breaks, nbreaks, pieces_s, nxt, monodromy, Phi, S, fresh_e, fresh_level,
+           jp_s, Minv, D, breaks, nbreaks, pieces_s, nxt, monodromy, Phi, S, fresh_e, fresh_level,
            pend_e, pend_side, pend_wd, n_events, ev_limit):
     """The event-driven march of :func:`_period_map`, compiled: from (t, y) in mode ``mid`` until
     ``t_end``, a non-finite state, more than ``ev_limit`` events, or an event into a mode not yet
@@ -715,7 +870,7 @@ def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, 
             c[j] = a1 - a2
         tau_max = t_end - t
         n_grid = _samples(tau_max, fastest_s[mid])
-        found, hit, e, side, tt = _event_search(tau_max, n_grid, t, lam, c, P, nu, sec, ax_s[mid], breaks,
+        found, hit, e, side, tt = _event_search(tau_max, n_grid, t, lam, c, P, nu, sec, jp_s[mid], ax_s[mid], breaks,
                                                 nbreaks, pieces_s[mid], fresh_e, fresh_level)
         for r in range(tt.shape[0]):
             if nt == tcap:
@@ -740,7 +895,8 @@ def _march(t, y, t_end, mid, lam_s, V_s, Vinv_s, P_s, nu, sec_s, Sik_s, Sikd_s, 
         seg[ns, 0], seg[ns, 1], seg[ns, 2] = t, t + tau, mid
         segc[ns] = c
         ns += 1
-        y_new, yd_last, Phi, S, finite = _segment_end(lam, V, Vinv, P, nu, sec, Sik_s[mid], Sikd_s[mid], c, e0, t,
+        y_new, yd_last, Phi, S, finite = _segment_end(lam, V, Vinv, P, nu, sec, Sik_s[mid], Sikd_s[mid], jp_s[mid],
+                                                      c, e0, t,
                                                       tau, monodromy, Phi, S)
         if not finite:
             y = y_new
@@ -847,7 +1003,7 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, ex) -
 
 
 @njit(cache=True)
-def _segment_values(seg, segc, lam_s, P_s, nu, sec_s, rows, fastest_s, first):
+def _segment_values(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first):
     """The candidates for the extremes of ``w = rows[mode] . q`` over the segments (t0, t1, mode) with
     coefficients ``segc``: :func:`_rate_zeros` of each segment, from its ``first`` value on (0: the
     ends and the rate's zeros; 2: the zeros only), one array."""
@@ -856,7 +1012,7 @@ def _segment_values(seg, segc, lam_s, P_s, nu, sec_s, rows, fastest_s, first):
     for s_ in range(seg.shape[0]):
         t0, tau, mid = seg[s_, 0], seg[s_, 1] - seg[s_, 0], int(seg[s_, 2])
         m = _samples(tau, fastest_s[mid])
-        vals = _rate_zeros(tau, m, t0, lam_s[mid], segc[s_], P_s[mid], nu, sec_s[mid], rows[mid])
+        vals = _rate_zeros(tau, m, t0, lam_s[mid], segc[s_], P_s[mid], nu, sec_s[mid], rows[mid], jp_s[mid])
         for j in range(first, vals.size):
             if k == out.size:
                 grown = np.empty(2 * k)
@@ -877,9 +1033,9 @@ def _segment_arrays(ex: _Exact, segments: list) -> tuple[NDArray, NDArray]:
 def _values(ex: _Exact, segments: list, omega: float, combination: NDArray, first: int) -> NDArray:
     """:func:`_segment_values` of ``combination . x`` over a period map's segments at omega [rad/s]."""
     seg, segc = _segment_arrays(ex, segments)
-    lam_s, V_s, _, P_s, nu, sec_s, _, _, _, fastest_s, _, _ = ex.stacked(omega)
+    lam_s, V_s, _, P_s, nu, sec_s, _, _, _, fastest_s, _, _, jp_s = ex.stacked(omega)
     rows = np.ascontiguousarray(np.einsum("i,mij->mj", np.asarray(combination, dtype=float), V_s[:, :ex.n]))
-    return _segment_values(seg, segc, lam_s, P_s, nu, sec_s, rows, fastest_s, first)
+    return _segment_values(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first)
 
 
 def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
@@ -911,7 +1067,9 @@ class ExactResult(response.PeriodicResult):
     status : Status
         0 periodic steady state reached; 1 shooting did not converge within
         max_iter; 7 chattering: more events in one period than max_events; 4
-        the state became non-finite (see :data:`RESULT_STATUS`).
+        the state became non-finite; 8 the converged orbit failed its
+        verification (:func:`verify`: the message says which check) (see
+        :data:`RESULT_STATUS`).
     message : str
     iterations : int
         Newton iterations of the shooting.
@@ -999,6 +1157,89 @@ class ExactResult(response.PeriodicResult):
     def time_history(self, n_points: int = 4096) -> pd.DataFrame:
         """One period at ``n_points`` instants: ``t`` [s] and every output of the system."""
         return super().time_history(n_points)
+
+
+#: the verification's tolerances: the closed form's state across a switch and over the period
+#: (scaled as the shooting's residual), the equations of motion's residual at the samples (relative
+#: to the largest term of each coordinate), a deflection's excursion past its piece (relative to the
+#: law's largest breakpoint, as a grazing touch), a crossing's rate against its direction
+VERIFY_TOL = {"continuity": 1e-8, "equations": 1e-7, "excursion": 1e-9, "direction": 1e-6}
+
+
+def verify(ex: _Exact, y0: NDArray, omega: float, out: dict[str, Any]) -> str:
+    """Check a period map's orbit by another path than the one that computed it; '' when it holds.
+
+    The segments' closed forms are evaluated with NumPy (not the compiled march) on a grid of
+    their own, as fine as the event search's and offset from it by half a sample, and checked against the
+    system itself: the equations of motion ``M x'' + C x' + K x + sum_e k_e delta_e(w_e) d_e =
+    f(t)``, with each element's law evaluated at its deflection (not the regime's stiffness) and
+    the excitation summed from its harmonics (not the modal particular solution); each deflection
+    stays on its segment's piece of the law (no event missed); the state is continuous across
+    every switch and returns to ``y0`` after the period; each crossing's rate agrees with its
+    direction. Tolerances: :data:`VERIFY_TOL`.
+
+    Returns
+    -------
+    str
+        What failed and by how much (the first check that fails), or ``''``.
+    """
+    sys_ = ex.system
+    n = ex.n
+    segs = out["segments"]
+    if not segs:
+        return "no segment"
+    scale = np.concatenate([ex.x_scale, ex.x_scale * omega])
+    f0 = ex.f0
+    harm = ex.harmonics
+    laws = [e.law for e in sys_.elements]
+    worst_eq, worst_ex = 0.0, 0.0
+    y_prev = np.asarray(y0, dtype=float)
+    for a, b, pieces, c in segs:
+        mode = ex.mode(pieces)
+        mode.at_frequency(omega)
+        tau = b - a
+        m = _samples(tau, max(mode.fastest, float(np.max(np.abs(mode.nu)))))
+        tt = np.concatenate([[0.0], (np.arange(m) + 0.5) * (tau / m), [tau]])
+        Y, Yd = mode.state(c, a, tt)
+        jump = float(np.max(np.abs(Y[:, 0] - y_prev) / scale))
+        if not jump <= VERIFY_TOL["continuity"]:
+            return (f"the state jumps by {jump:.2g} (scaled) at t = {a:.9g} s, where the regime {pieces} begins "
+                    f"(tolerance {VERIFY_TOL['continuity']:g})")
+        y_prev = Y[:, -1]
+        x, v, acc = Y[:n, 1:-1], Y[n:, 1:-1], Yd[n:, 1:-1]
+        t = a + tt[1:-1]
+        f = np.repeat(f0[:, None], t.size, axis=1)
+        for k, F in harm:
+            f = f + (F[:, None] * np.exp(1j * (k * omega) * t)[None, :]).real
+        terms = [ex.M @ acc, ex.C @ v, ex.K @ x, -f]
+        for e, law in enumerate(laws):
+            w = ex.D[e] @ x
+            terms.append(ex.k[e] * np.outer(ex.D[e], law.delta(w)))
+            i = pieces[e]
+            br = ex.breaks[e]
+            lo = br[i - 1] if i > 0 else -math.inf
+            hi = br[i] if i < br.size else math.inf
+            past = float(np.max(np.maximum(lo - w, w - hi), initial=-math.inf)) / ex.v_ref[e]
+            worst_ex = max(worst_ex, past)
+            if past > VERIFY_TOL["excursion"]:
+                return (f"element {e}'s deflection leaves its piece {i} by {past:.2g} of its clearance inside the "
+                        f"segment at t = {a:.9g} s (an event missed; tolerance {VERIFY_TOL['excursion']:g})")
+        size = np.maximum(sum(np.abs(tm) for tm in terms).max(axis=1), 1e-300)
+        eq = float(np.max(np.abs(sum(terms)).max(axis=1) / size))
+        kin = float(np.max(np.abs(Yd[:n, 1:-1] - v) / scale[n:, None]))
+        worst_eq = max(worst_eq, eq, kin)
+        if not worst_eq <= VERIFY_TOL["equations"]:
+            return (f"the equations of motion are not met inside the segment at t = {a:.9g} s (relative residual "
+                    f"{worst_eq:.2g}, tolerance {VERIFY_TOL['equations']:g})")
+    ret = float(np.max(np.abs(y_prev - np.asarray(y0, dtype=float)) / scale))
+    if not ret <= VERIFY_TOL["continuity"]:
+        return f"the orbit does not return to its start: {ret:.2g} (scaled; tolerance {VERIFY_TOL['continuity']:g})"
+    for ev in out["events"]:
+        ref = ex.v_ref[ev.element] * omega
+        if ev.direction * ev.velocity < -VERIFY_TOL["direction"] * ref:
+            return (f"the event at t = {ev.t:.9g} s crosses in direction {ev.direction:+d} with rate "
+                    f"{ev.velocity:.3g} (element {ev.element})")
+    return ""
 
 
 def _scaled(r: NDArray, ex: _Exact, omega: float) -> float:
@@ -1089,6 +1330,10 @@ def steady_state(
     status = Status(status)
     msg = (f" ({it} shooting iterations, {len(out['events'])} events per period)" if status == 0
            else f" (scaled residual {res:.2g}, tolerance {rtol:g})")
+    if status == Status.CONVERGED:
+        why = verify(ex, y, omega, out)
+        if why:
+            status, msg = Status.UNVERIFIED, f": {why}"
     return _result(system, ex, y, w, out, status, msg, it, res, counts, t_start, settings)
 
 
@@ -1239,7 +1484,9 @@ class ExactBranch:
     status : SweepStatus
         As for a harmonic balance sweep: 0 the end of the range reached; 2 the
         step fell below h_min; 3 the maximum number of steps; 4 the branch
-        turned back through the start; 5 the start did not converge.
+        turned back through the start; 5 the start did not converge; 6 an orbit
+        of the path failed its verification (:func:`verify`; the branch ends
+        before it, and the message names it).
     message : str
     folds : DataFrame
         Every fold, located: ``omega_bar``, ``bracket``, ``kind`` ("upper": the
@@ -1394,7 +1641,16 @@ def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5)
 
     pts = [orbit(u, w) for u, w in zip(path.u, path.lam)]
     U = [np.concatenate([u, [w]]) for u, w in zip(path.u, path.lam)]
-
+    path_status, path_message = path.status, path.message
+    # every orbit of the path verified by another path (:func:`verify`); the branch ends before the first
+    # that fails, which is named
+    for i, q in enumerate(pts):
+        why = verify(prob.ex, q.y0, q.omega, {"segments": q._segments, "events": [
+            _Event(*row) for row in q.events.itertuples(index=False)]})
+        if why:
+            pts, U, path_status = pts[:i], U[:i], -1
+            path_message = f"the orbit at omega_bar = {q.omega_bar:.9g} failed its verification: {why}"
+            break
 
     def unstable(v: NDArray, _=None) -> int:
         return _stability.unstable_count(np.linalg.eigvals(prob.map(v[:-1], v[-1])["monodromy"]))
@@ -1423,9 +1679,9 @@ def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5)
                            "events_before": len(pts[i].events), "events_after": len(pts[i + 1].events),
                            "bracket": abs(float(b[-1] - a[-1]))})
     status = {0: SweepStatus.COMPLETE, 1: SweepStatus.STEP_MIN, 2: SweepStatus.MAX_STEPS,
-              3: SweepStatus.TURNED_BACK}[path.status]
+              3: SweepStatus.TURNED_BACK, -1: SweepStatus.STOPPED}[path_status]
     settings["period_maps"] = prob.maps
-    return ExactBranch(pts, status == 0, status, path.message, pd.DataFrame(folds, columns=[
+    return ExactBranch(pts, status == 0, status, path_message, pd.DataFrame(folds, columns=[
         "omega_bar", "bracket", "index", "kind"]), pd.DataFrame(changes, columns=[
         "omega_bar", "index", "unstable_before", "unstable_after", "multiplier_abs", "multiplier_arg_rad", "kind",
         "bracket"]), pd.DataFrame(grazes, columns=["omega_bar", "index", "events_before", "events_after", "bracket"]),

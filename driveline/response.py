@@ -360,6 +360,9 @@ class Status(IntEnum):
     MAX_PERIODS = 6
     #: the exact solver: more contact events in one period than allowed (chattering)
     CHATTERING = 7
+    #: the exact solver: the orbit the shooting converged to failed its verification by another path
+    #: (the equations of motion, continuity, the events' directions; ``exact.verify``)
+    UNVERIFIED = 8
 
 
 class SweepStatus(IntEnum):

@@ -2,7 +2,8 @@
 
 ``pytest -m "not book"`` is the fast layer: a test that starts processes
 (a pool, a cluster, a server, a kernel, a notebook, the command line in a
-subprocess) is marked ``processes`` and with it ``book`` (the slow layer).
+subprocess) is marked ``processes`` and with it ``book`` (the slow layer); so is a long
+computation marked ``slow`` (the property test over hundreds of generated systems).
 """
 
 import numpy as np
@@ -91,5 +92,5 @@ def linear2():
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        if item.get_closest_marker("processes") is not None:
+        if item.get_closest_marker("processes") is not None or item.get_closest_marker("slow") is not None:
             item.add_marker(pytest.mark.book)

@@ -153,7 +153,7 @@ def test_rate_zeros_are_the_extremes_of_each_segment(drv_exact):
         mode.at_frequency(r.omega)
         a = np.ascontiguousarray(comb @ mode.V[:n])
         cand = exact._rate_zeros(t1 - t0, exact._grid_size(mode, t1 - t0), t0, mode.lam, c, mode.P, mode.nu,
-                                 mode.secular, a)
+                                 mode.secular, a, mode.jp)
         tau = np.linspace(0.0, t1 - t0, 20001)
         w = mode.deflection(c, t0, tau, 0)[0]
         span = np.ptp(w) or 1.0
@@ -173,7 +173,7 @@ def _first_event_arrays(ex, mode, c, t0, tau_max, fresh, touches):
     best = None
     for e, b in enumerate(ex.breaks):
         i = mode.pieces[e]
-        args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, mode.ax[e])
+        args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, mode.ax[e], mode.jp)
         w_all, wd_all = exact._deflection_grid(tau_max, n_grid, *args)
         for side, idx in ((-1, i - 1), (+1, i)):
             if idx < 0 or idx >= b.size:

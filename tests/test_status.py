@@ -34,7 +34,7 @@ def test_every_status_has_its_words():
     assert set(hbm.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.LINE_SEARCH, S.SINGULAR, S.NON_FINITE, S.HOMOTOPY}
     assert set(hbm.SWEEP_STATUS) == set(SweepStatus)
     assert set(ns.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.MAX_PERIODS, S.NON_FINITE}
-    assert set(exact.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.CHATTERING, S.NON_FINITE}
+    assert set(exact.RESULT_STATUS) == {S.CONVERGED, S.MAX_ITER, S.CHATTERING, S.NON_FINITE, S.UNVERIFIED}
     assert set(ns.SWEEP_STATUS) == {SweepStatus.COMPLETE, SweepStatus.WITH_FAILURES}
     # every solver's statuses are members of the one table, so one number has one meaning
     for table in (hbm.RESULT_STATUS, ns.RESULT_STATUS, exact.RESULT_STATUS):
