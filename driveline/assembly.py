@@ -44,11 +44,27 @@ way (the paper's driveline lives in :mod:`driveline.paper`: this module knows no
 Units are SI; a rotational coordinate's force is a torque [N m], a
 translational one's a force [N]. A mesh's deflection and force are in m and N
 whatever its gears.
+
+**Values the assembled system cannot take are refused when it is built**,
+each naming the part, the field and the range valid beside the other values
+(a ``ValueError``; :mod:`driveline.systemfile` reports it at the file's key):
+the inertias (masses) of a system within a factor 1e12 of each other (the
+condition number of the mass matrix); each component's squared frequency on
+the inertias it moves, ``k d'M^-1 d``, within a factor 1e12 of the others'
+(the conditioning of the stiffness); the reference frequency within a factor
+1e6 of the natural frequencies (every contact engaged), and each damping
+rate ``c d'M^-1 d`` at most 1e6 times the highest of them; base radii within
+1e-6 to 1e6 and a gear ratio within 1e4 (the reduction's rank decisions);
+every entry a value adds to the matrices, and every load and gap, within
+1e-100 to 1e100, so that products stay finite. Apart from the radii (a
+mesh's deflection, in the unit of length, weighed against twists in rad),
+these are ratios and products: a system in g, mm and ms builds as in SI.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass, field
 from typing import Mapping
 
@@ -298,7 +314,8 @@ class Assembly:
         f_ref [Hz]: the excitation frequency is ``omega = omega_bar 2 pi f_ref``.
     coordinates : tuple of str, optional
         The components whose deflections are the reduced coordinates, in
-        order (default: every shaft, mesh, contact and clearance that adds an
+        order: one per degree of freedom, all of them (checked when built;
+        default: every shaft, mesh, contact and clearance that adds an
         independent deflection, in that order).
     firing_per_rev : float, optional
         Excitation periods per revolution of the engine (for an engine-speed
@@ -459,6 +476,133 @@ class Assembly:
 #: relative tolerance of the rank decisions of the reduction
 _RANK_RTOL = 1e-10
 
+# -- the ranges of the values: what keeps the assembled system finite and well conditioned -----------
+#: how far from 1 a base radius may be (in m, against the twists in rad of the reduction's rank decisions,
+#: whose tolerance is :data:`_RANK_RTOL`), and the largest ratio of a mesh's two radii
+_RADIUS_RANGE = 1e6
+_GEAR_RATIO = 1e4
+#: the largest ratio of two inertias (or two masses) of one system: the condition number of their
+#: diagonal mass matrix (beyond about 1e16 the reduced mass matrix is singular in floating point)
+_MASS_RATIO = 1e12
+#: the largest ratio of two components' squared frequencies on the inertias they move (k d'M^-1 d):
+#: the condition number of the stiffness, a factor 1e6 between their frequencies
+_STIFFNESS_RATIO = 1e12
+#: how far the reference frequency may lie from the natural frequencies, and a damping rate (c d'M^-1 d)
+#: above the highest of them
+_FREQUENCY_RATIO = 1e6
+#: the largest entry (a value times the coordinates it acts on) a part may add to the matrices, the loads
+#: and the gaps, and the smallest an inertia or a stiffness may add: products of three stay finite floats
+_LARGEST = 1e100
+
+
+class _PartError(ValueError):
+    """A value of one part of an assembly out of the range the assembled system can take.
+
+    The message reads as every ``ValueError`` of the library (``"<part> <field> must be <what is
+    valid>, got <value>; <hint>"``); the attributes say which part and field, so that
+    :mod:`driveline.systemfile` names the file's table and key.
+
+    Parameters
+    ----------
+    kind : str
+        ``"inertia"``, ``"shaft"``, ``"mesh"``, ``"contact"``, ``"clearance"``, ``"drag"``, ``"load"``
+        or ``"assembly"`` (a field of the assembly itself).
+    name : str or None
+        The part's name (a drag's or a load's coordinate); None for the assembly.
+    field : str
+        ``"value"``, ``"stiffness"``, ``"damping"``, ``"gap"``, ``"torque"``, ``"mean"``,
+        ``"order <k> amplitude"``, ``"reference_frequency"`` or ``"coordinates"``.
+    requirement : str
+        What is valid.
+    value : object
+        The value given.
+    hint : str, optional
+        What to do about it.
+    index : int, optional
+        The part's position among the parts of its kind (a drag or a load, which have no name).
+    """
+
+    def __init__(self, kind: str, name: str | None, field: str, requirement: str, value: object,
+                 hint: str = "", index: int | None = None) -> None:
+        self.kind, self.name, self.field, self.index = kind, name, field, index
+        self.requirement, self.value, self.hint = requirement, value, hint
+        label = field if kind == "assembly" else (f"{kind} on {name!r} {field}" if kind in ("drag", "load")
+                                                  else f"{kind} {name!r} {field}")
+        super().__init__(f"{label} must be {requirement}, got {value!r}" + (f"; {hint}" if hint else ""))
+
+
+def _g(log10_value: float) -> str:
+    """A number given by its log10, as ``%.3g`` (beyond the floats: ``1e+400``)."""
+    if log10_value > 300 or log10_value < -300:
+        return f"1e{log10_value:+.0f}"
+    return f"{10.0 ** log10_value:.3g}"
+
+
+def _log10(x: float) -> float:
+    """log10 of a positive finite number (of a float too large or small for its square: no warning)."""
+    return math.log10(x)
+
+
+def _out_of_range(logs: NDArray, span: float, lo: NDArray, hi: NDArray
+                  ) -> tuple[int, float, float, list[int]] | None:
+    """The value of a set that is farthest out of its range, with the range it may take beside the others.
+
+    Parameters
+    ----------
+    logs : ndarray
+        log10 of the values.
+    span : float
+        The decades the values may spread over (``inf``: no limit).
+    lo, hi : ndarray
+        log10 of each value's own bounds.
+
+    Returns
+    -------
+    tuple of (int, float, float, list of int) or None
+        ``(i, lo_i, hi_i, rest)``: the value out of range (of values that spread over more than
+        ``span``, the first of those farthest from the median, removed one at a time until the rest
+        spread over at most ``span``; else the first out of its own bounds), log10 of the range it may
+        take (its own bounds, and within ``span`` of the rest) and the rest (the values that range is
+        measured from); None when every value is in range.
+    """
+    keep = list(range(len(logs)))
+    removed: list[int] = []
+    while len(keep) > 1 and logs[keep].max() - logs[keep].min() > span:
+        med = float(np.median(logs[keep]))
+        j = max(keep, key=lambda i: (abs(logs[i] - med), abs(logs[i])))
+        keep.remove(j)
+        removed.append(j)
+
+    def window(j: int, rest: list[int]) -> tuple[int, float, float, list[int]]:
+        a, b = float(lo[j]), float(hi[j])
+        if rest and np.isfinite(span):
+            a, b = max(a, float(logs[rest].max()) - span), min(b, float(logs[rest].min()) + span)
+        return j, a, b, rest
+
+    for j in removed:
+        hit = window(j, keep)
+        if not hit[1] <= logs[j] <= hit[2]:
+            return hit
+    if removed:
+        return window(removed[-1], keep)
+    for j in range(len(logs)):
+        if not lo[j] <= logs[j] <= hi[j]:
+            return window(j, [i for i in range(len(logs)) if i != j])
+    return None
+
+
+def _between(lo: float, hi: float, unit: str = "") -> str:
+    """``"between <lo> and <hi> <unit> here"`` of two log10 bounds (``"at most"``, ``"at least"`` when one
+    is open)."""
+    u = f" {unit}" if unit else ""
+    if lo > hi:
+        return "in a range the other values leave empty here (they are out of range too)"
+    if not np.isfinite(lo):
+        return f"at most {_g(hi)}{u} here"
+    if not np.isfinite(hi):
+        return f"at least {_g(lo)}{u} here"
+    return f"between {_g(lo)} and {_g(hi)}{u} here"
+
 
 class AssembledSystem(System):
     """The reduced equations of an :class:`Assembly` (see the module docstring).
@@ -494,6 +638,7 @@ class AssembledSystem(System):
                 d -= eye[a.index(between[1])]
             return d
 
+        self._check_radii()
         # every component's deflection d . x, with its kind
         rows: dict[str, tuple[NDArray, str, object]] = {}
         for s in a.shafts:
@@ -526,10 +671,8 @@ class AssembledSystem(System):
                 chosen.append(k)
             if len(chosen) == r:
                 break
-        if a.coordinates is not None and chosen[:len(a.coordinates)] != list(a.coordinates):
-            bad = next(c for c in a.coordinates if c not in chosen)
-            _v.fail("coordinates", "components with independent deflections", bad,
-                    "its deflection is a combination of the ones named before it")
+        if a.coordinates is not None:
+            self._check_coordinates(list(a.coordinates), chosen, rows, n)
         Wr = np.array([rows[c][0] for c in chosen])
         T = np.linalg.inv(np.vstack([Wr, N.T]))          # x = T (y, q)
         self.A, self.rigid_modes = T[:, :r], N
@@ -541,7 +684,22 @@ class AssembledSystem(System):
                 self._dirs[k] = np.eye(r)[chosen.index(k)]
             else:
                 self._dirs[k] = np.linalg.lstsq(Wr.T, d, rcond=None)[0]
+        # the values' ranges (each error names the part and the field, before anything overflows):
+        # the inertias, the reduced mass matrix, the stiffnesses, the damping, the loads and gaps
+        self._check_inertias(T[:, :r])
         Mx = np.diag([i.value for i in a.inertias])
+        Mt = T.T @ Mx @ T
+        Mrr, Mrq, Mqq = Mt[:r, :r], Mt[:r, r:], Mt[r:, r:]
+        self._MrqMqqinv = Mrq @ np.linalg.inv(Mqq) if Mqq.size else np.zeros((r, 0))
+        self.M = Mrr - self._MrqMqqinv @ Mrq.T
+        self.M = 0.5 * (self.M + self.M.T)
+        try:
+            Li = np.linalg.inv(np.linalg.cholesky(self.M))     # M^-1 = Li' Li
+        except np.linalg.LinAlgError:
+            _v.fail("the reduced mass matrix", "positive definite", "one that is singular in floating point",
+                    "base radii so unequal, or inertias so unequal, that the reduction loses an inertia to "
+                    "rounding")
+        self._check_stiffness(Li)
         K, C = np.zeros((r, r)), np.zeros((r, r))
         for s in a.shafts:
             dy = self._dirs[s.name]
@@ -550,13 +708,12 @@ class AssembledSystem(System):
         for m in a.meshes:
             dy = self._dirs[m.name]
             C += m.damping * np.outer(dy, dy)
-        Mt = T.T @ Mx @ T
-        Mrr, Mrq, Mqq = Mt[:r, :r], Mt[:r, r:], Mt[r:, r:]
-        self._MrqMqqinv = Mrq @ np.linalg.inv(Mqq) if Mqq.size else np.zeros((r, 0))
-        self.M = Mrr - self._MrqMqqinv @ Mrq.T
-        self.M = 0.5 * (self.M + self.M.T)
         self.C, self.K = C, K
         self._T = T
+        w2 = self._engaged_w2(Li)
+        self._check_damping(Li, w2)
+        self._check_reference_frequency(w2)
+        self._check_loads_and_gaps(T[:, :r])
         # generalised forces
         mean = np.zeros(n)
         harm: dict[int, NDArray] = {}
@@ -593,6 +750,202 @@ class AssembledSystem(System):
         self._finish()
         self._check_held()
 
+    # -- the values' ranges --------------------------------------------------------------
+    def _check_coordinates(self, given: list[str], chosen: list[str], rows: dict, n: int) -> None:
+        """The ``coordinates`` of the assembly name every reduced coordinate, each an independent deflection."""
+        r = len(chosen)
+        rigid = n - r
+        what = (f"{r} name{'s' if r != 1 else ''}, one per degree of freedom ({n} inertia{'s' if n != 1 else ''} "
+                f"less {rigid} free rigid-body motion{'s' if rigid != 1 else ''}), of shafts, meshes, contacts "
+                f"or clearances ({', '.join(sorted(rows))}) whose deflections are independent")
+        if len(given) != r:
+            raise _PartError("assembly", None, "coordinates", what, given,
+                             f"for example {chosen!r} (those given, completed in the order of the components), "
+                             "or leave it out (that order)")
+        if chosen != given:
+            bad = next(c for c in given if c not in chosen)
+            raise _PartError("assembly", None, "coordinates", what, given,
+                             f"the deflection of {bad!r} is a combination of the ones named before it; for "
+                             f"example {chosen!r}")
+
+    def _check_radii(self) -> None:
+        """Each mesh's base radii within :data:`_RADIUS_RANGE` of 1 (the reduction's rank decisions weigh a
+        mesh's deflection, in m, against the twists, in rad) and within :data:`_GEAR_RATIO` of each other."""
+        for m in self.assembly.meshes:
+            logs = [_log10(r) for r in m.radii]
+            top = _log10(_RADIUS_RANGE)
+            ratio = _log10(_GEAR_RATIO)
+            if max(abs(x) for x in logs) > top or abs(logs[0] - logs[1]) > ratio:
+                raise _PartError("mesh", m.name, "base radii",
+                                 f"two radii between {1 / _RADIUS_RANGE:.0e} and {_RADIUS_RANGE:.0e}, within a "
+                                 f"factor {_GEAR_RATIO:.0e} of each other (the gear ratio)", list(m.radii),
+                                 "beyond, the reduction cannot tell the mesh's deflection from the other "
+                                 "components' in floating point, or an inertia reflected through the gear "
+                                 "ratio dwarfs the others")
+
+    def _parts(self) -> list[tuple[str, object, float]]:
+        """Every component with a stiffness: (kind, component, stiffness), in the order of the assembly."""
+        a = self.assembly
+        return ([("shaft", s, s.stiffness) for s in a.shafts] + [("mesh", m, m.stiffness) for m in a.meshes]
+                + [("contact", c, c.stiffness) for c in a.contacts]
+                + [("clearance", c, c.stiffness) for c in a.clearances])
+
+    def _check_inertias(self, A: NDArray) -> None:
+        """Each kind's inertias (masses) within :data:`_MASS_RATIO` of each other, their entries of the mass
+        matrix (a value times the square of how far its coordinate moves per reduced one) within
+        :data:`_LARGEST` and its inverse."""
+        a = self.assembly
+        amax = np.abs(A).max(axis=1)
+        big = _log10(_LARGEST)
+        for translational, what, unit in ((False, "inertia", "kg m^2"), (True, "mass", "kg")):
+            idx = [i for i, x in enumerate(a.inertias) if x.translational == translational and amax[i] > 0]
+            if not idx:
+                continue
+            logs = np.array([_log10(a.inertias[i].value) for i in idx])
+            lead = np.array([2 * _log10(amax[i]) for i in idx])
+            hit = _out_of_range(logs, _log10(_MASS_RATIO), -big - lead, big - lead)
+            if hit is None:
+                continue
+            j, lo, hi, _ = hit
+            x = a.inertias[idx[j]]
+            raise _PartError("inertia", x.name, "value",
+                             f"a positive value {_between(lo, hi, unit)} (within a factor {_MASS_RATIO:.0e} of "
+                             f"every other {what}: a condition number of the mass matrix at most "
+                             f"{_MASS_RATIO:.0e}; and its entries of the mass matrix of size {1 / _LARGEST:.0e} to "
+                             f"{_LARGEST:.0e})", x.value,
+                             "beyond, the mass matrix is singular in floating point, or its products overflow")
+
+    def _check_stiffness(self, Li: NDArray) -> None:
+        """Each component's squared frequency on the inertias it moves (``k d'M^-1 d``, M the reduced mass
+        matrix, ``M^-1 = Li' Li``) within :data:`_STIFFNESS_RATIO` of the others', its entries of the
+        stiffness matrix within :data:`_LARGEST` and its inverse."""
+        parts = self._parts()
+        if not parts:
+            return
+        big = _log10(_LARGEST)
+        logk = np.array([_log10(k) for _, _, k in parts])
+        logq, lead = np.empty(len(parts)), np.empty(len(parts))
+        for i, (_, c, _) in enumerate(parts):
+            d = self._dirs[c.name]
+            z = Li @ d
+            logq[i] = 2 * _log10(float(np.linalg.norm(z)))
+            lead[i] = 2 * _log10(float(np.abs(d).max()))
+        logs = logk + logq                      # log10 of the squared frequencies [rad^2/s^2]
+        hit = _out_of_range(logs, _log10(_STIFFNESS_RATIO), -big - lead + logq, big - lead + logq)
+        if hit is None:
+            return
+        j, lo, hi, rest = hit
+        kind, c, k = parts[j]
+        to_hz = _log10(2 * np.pi)
+        f_rest = sorted({_g(logs[rest].min() / 2 - to_hz), _g(logs[rest].max() / 2 - to_hz)}, key=float) if rest else []
+        others = f" ({' to '.join(f_rest)} Hz)" if rest else ""
+        raise _PartError(kind, c.name, "stiffness",
+                         f"{_between(lo - logq[j], hi - logq[j])} (so that its frequency on the inertias it "
+                         f"moves, sqrt(k d'M^-1 d) / 2 pi, {_g(logs[j] / 2 - to_hz)} Hz with this value, is "
+                         f"within a factor {np.sqrt(_STIFFNESS_RATIO):.0e} of every other component's{others}: "
+                         f"a condition number of the stiffness at most {_STIFFNESS_RATIO:.0e}; and its entries "
+                         f"of the stiffness matrix of size {1 / _LARGEST:.0e} to {_LARGEST:.0e})", k,
+                         "beyond, the stiffness matrix is singular in floating point (a motion seems held by "
+                         "nothing), or it overflows; or bring the others' frequencies nearer (their stiffnesses, "
+                         "or the inertias they move)")
+
+    def _engaged_w2(self, Li: NDArray) -> NDArray:
+        """The squared natural angular frequencies [rad^2/s^2] with every component engaged (``M^-1 = Li'
+        Li``), ascending."""
+        K_all = self.K.copy()
+        for kind, c, k in self._parts():
+            if kind != "shaft":
+                K_all += k * np.outer(self._dirs[c.name], self._dirs[c.name])
+        return np.linalg.eigvalsh(Li @ K_all @ Li.T)
+
+    def _check_damping(self, Li: NDArray, w2: NDArray) -> None:
+        """Each damping's rate on the inertias it moves (``c d'M^-1 d`` [1/s], ``M^-1 = Li' Li``)
+        at most :data:`_FREQUENCY_RATIO` times the highest natural angular frequency (``w2``: the squared
+        ones), its entries of the damping matrix within :data:`_LARGEST`."""
+        a = self.assembly
+        parts = [("shaft", s, s.damping) for s in a.shafts if s.damping > 0] + [
+            ("mesh", m, m.damping) for m in a.meshes if m.damping > 0]
+        if not parts:
+            return
+        w_hi = float(np.sqrt(max(float(w2.max()), np.finfo(float).tiny)))
+        big = _log10(_LARGEST)
+        logc = np.array([_log10(c) for _, _, c in parts])
+        hi = np.empty(len(parts))
+        for i, (_, p, _) in enumerate(parts):
+            d = self._dirs[p.name]
+            logq = 2 * _log10(float(np.linalg.norm(Li @ d)))
+            hi[i] = min(_log10(_FREQUENCY_RATIO * w_hi) - logq, big - 2 * _log10(float(np.abs(d).max())))
+        hit = _out_of_range(logc, np.inf, np.full(len(parts), -np.inf), hi)
+        if hit is None:
+            return
+        j, _, top, _ = hit
+        kind, p, c = parts[j]
+        raise _PartError(kind, p.name, "damping",
+                         f">= 0 and {_between(-np.inf, top)} (a damping rate on the inertias it moves, "
+                         f"c d'M^-1 d, at most {_FREQUENCY_RATIO:.0e} times the highest natural angular "
+                         f"frequency, {w_hi:.3g} rad/s with every contact engaged; its entries of the damping "
+                         f"matrix below {_LARGEST:.0e})", c,
+                         "beyond, the damping dwarfs the stiffness in floating point (the equations turn "
+                         "singularly stiff), or it overflows")
+
+    def _check_loads_and_gaps(self, A: NDArray) -> None:
+        """Each load, drag and gap (and a contact's force at its gap) below :data:`_LARGEST` in size on the
+        reduced coordinates, each positive gap above its inverse."""
+        a = self.assembly
+        big = _log10(_LARGEST)
+        amax = np.abs(A).max(axis=1)
+        span = f"(so that the loads, the forces and their products stay finite: below {_LARGEST:.0e})"
+        for idx, ld in enumerate(a.loads):
+            lead = _log10(max(float(amax[a.index(ld.at)]), np.finfo(float).tiny))
+            for what, v in (("mean", ld.mean), *((f"order {k} amplitude", abs(z)) for k, z in ld.orders.items())):
+                if v != 0 and _log10(abs(v)) > big - lead:
+                    raise _PartError("load", ld.at, what, f"in size {_between(-np.inf, big - lead)} {span}", v,
+                                     index=idx)
+        for idx, dg in enumerate(a.drags):
+            lead = _log10(max(float(amax[a.index(dg.at)]), np.finfo(float).tiny))
+            if dg.torque != 0 and _log10(abs(dg.torque)) > big - lead:
+                raise _PartError("drag", dg.at, "torque", f"in size {_between(-np.inf, big - lead)} {span}",
+                                 dg.torque, index=idx)
+        for kind, c, k in self._parts():
+            law = c.backlash if kind == "mesh" else getattr(c, "law", None)
+            if law is None:
+                continue
+            what, g = ("gap", law.gap) if isinstance(law, OneSidedContact) else ("backlash", getattr(law, "b", 0.0))
+            if not g > 0:
+                continue
+            dmax = float(np.abs(self._dirs[c.name]).max())
+            hi = min(big, big - _log10(k) - _log10(dmax))
+            if not -big <= _log10(g) <= hi:
+                raise _PartError(kind, c.name, what,
+                                 f"{_between(-big, hi)} (so that the gap, and the force of the stiffness across "
+                                 f"it, stay between {1 / _LARGEST:.0e} and {_LARGEST:.0e}: their products finite)",
+                                 g)
+
+    def _check_reference_frequency(self, w2: NDArray) -> None:
+        """The reference frequency within :data:`_FREQUENCY_RATIO` of the natural frequencies (``w2``: the
+        squared angular ones, every contact engaged), and ``omega_ref^2 M`` and ``omega_ref C`` below
+        :data:`_LARGEST`. A stiffness that holds no motion (:meth:`_check_held`) sets no lower bound."""
+        a = self.assembly
+        top = max(float(w2.max()), np.finfo(float).tiny)
+        held = float(w2.min()) > 1e-14 * top
+        to_hz, ratio = _log10(2 * np.pi), _log10(_FREQUENCY_RATIO)
+        f_lo = 0.5 * _log10(float(w2.min()) if held else 1e-14 * top) - to_hz
+        f_hi = 0.5 * _log10(top) - to_hz
+        lo, hi = (f_lo - ratio) if held else -np.inf, f_hi + ratio
+        big = _log10(_LARGEST)
+        hi = min(hi, 0.5 * (big - _log10(float(np.abs(self.M).max()))) - to_hz)
+        if np.abs(self.C).max() > 0:
+            hi = min(hi, big - _log10(float(np.abs(self.C).max())) - to_hz)
+        f = a.reference_frequency
+        if not lo <= _log10(f) <= hi:
+            hint = ("a period of the excitation would span more than 1e6 periods of the system, and omega^2 M "
+                    "vanishes beside K" if _log10(f) < lo else
+                    "the dynamic stiffness K - omega^2 M loses K to rounding beside omega^2 M, or overflows")
+            raise _PartError("assembly", None, "reference_frequency",
+                             f"{_between(lo, hi, 'Hz')} (within a factor {_FREQUENCY_RATIO:.0e} of the natural "
+                             f"frequencies with every contact engaged, {_g(f_lo) + ' to ' if held else 'up to '}"
+                             f"{_g(f_hi)} Hz, and omega^2 M below {_LARGEST:.0e})", f, hint)
+
     def _check_held(self) -> None:
         """Physical checks of the reduced system: every motion is held by some stiffness, and the mean
         load has a static position to press the system into (a ``ValueError`` naming the motion)."""
@@ -609,7 +962,8 @@ class AssembledSystem(System):
             names = [self.dof_names[j] for j in np.argsort(-np.abs(mode)) if abs(mode[j]) > 1e-3 * np.abs(mode).max()]
             _v.fail("the stiffness", "one that holds every motion (positive definite with every component "
                     "engaged)", "a singular one", f"nothing holds the motion of {', '.join(names[:4])}: "
-                    "a stiffness of zero, or one negligible beside the others")
+                    "a stiffness of zero, or one negligible beside the others (or an inertia reflected through "
+                    "a large gear ratio that dwarfs the others)")
         # under the mean load: the contacts it opens may leave a motion pushed with nothing to hold it
         y = self.x_ref
         K = self.K.copy()

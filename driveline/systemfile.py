@@ -7,7 +7,7 @@ The format (the book's chapter "Your own driveline" shows whole files;
     name = "my driveline"
     reference_frequency_Hz = 47.6       # omega = omega_bar * 2 pi f_ref
     firing_per_rev = 2                  # optional: excitation periods per engine revolution
-    coordinates = ["clutch", "mesh"]    # optional: the reduced coordinates, in order
+    coordinates = ["clutch", "mesh"]    # optional: every reduced coordinate, in order
 
     [[inertia]]                         # one per coordinate
     name = "flywheel"
@@ -67,6 +67,22 @@ contact it opens. A file that describes two separate chains (which do not
 act on each other) loads with a :class:`SystemFileWarning`: a user may mean
 it, but more often a shaft is missing. A free rigid-body motion (a chain
 held to no ground) is normal for a driveline and is removed on purpose.
+
+So, too, do the values that the assembled system cannot take (the checks of
+:class:`~driveline.assembly.AssembledSystem`, which the error
+reports at the key the value was read from, with the range valid beside the
+file's other values): inertias (masses) more than a factor 1e12 apart (the
+condition number of the mass matrix), a stiffness whose frequency on the
+inertias it moves is more than a factor 1e6 from the other components', a
+reference frequency more than a factor 1e6 from the natural frequencies, a
+damping rate more than 1e6 times the highest of them, base radii beyond
+1e-6 to 1e6 (or a gear ratio beyond 1e4), and any value that puts an entry
+of the matrices, a load or a gap beyond 1e-100 to 1e100 (where products
+overflow). These are about conditioning and overflow, not units: the same
+system in g, mm and ms loads as in kg, m and s (only the radii's range is
+in the file's unit of length). ``coordinates``, when given, names one
+component per degree of freedom. A byte-order mark at the start of the
+file is ignored.
 """
 
 from __future__ import annotations
@@ -76,11 +92,11 @@ import math
 import tomllib
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
-from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft
+from .assembly import AssembledSystem, Assembly, Clearance, Contact, Drag, Inertia, Load, Mesh, Shaft, _PartError
 from .smoothing import BACKLASH_MODELS, ExactBacklash, ModelIII, OneSidedContact, SmoothingModel
 
 __all__ = ["SystemFileError", "SystemFileWarning", "load_assembly", "load_system", "MODELS", "matrix_differences",
@@ -107,7 +123,7 @@ class _Table:
             self.fail(None, "a table of keys", data)
         self.data, self.used = data, set()
 
-    def fail(self, key: str | None, what: str, value: Any, hint: str = "") -> None:
+    def fail(self, key: str | None, what: str, value: Any, hint: str = "") -> NoReturn:
         at = f"{self.where}, key {key!r}" if key else self.where
         raise SystemFileError(f"{self.file}: {at} must be {what}, got {value!r}" + (f"; {hint}" if hint else ""))
 
@@ -278,6 +294,7 @@ def load_assembly(path: str | Path) -> Assembly:
         raise FileNotFoundError(f"{file}: no such system file" + (" (it is a folder)" if path.is_dir() else ""))
     try:
         text = path.read_bytes().decode("utf-8")
+        text = text.removeprefix("\ufeff")      # a byte-order mark (editors on Windows write one): not TOML
     except OSError as exc:
         raise SystemFileError(f"{file}: cannot be read: {exc.strerror or exc}") from None
     except UnicodeDecodeError as exc:
@@ -305,6 +322,9 @@ def load_assembly(path: str | Path) -> Assembly:
 
     inertias: dict[str, Inertia] = {}
     inertia_tables: dict[str, _Table] = {}
+    # where each value of the assembly was read: (kind, name or index) -> field -> (table, key)
+    keys: _Keys = {("assembly", None): {"reference_frequency": (sysT, "reference_frequency_Hz"),
+                                        "coordinates": (sysT, "coordinates")}}
     components: dict[str, str] = {}            # name -> the table that gave it
 
     def component_name(t: _Table) -> str:
@@ -327,6 +347,7 @@ def load_assembly(path: str | Path) -> Assembly:
             t.fail(key, "> 0", value)
         inertias[nm] = _checked(t, Inertia, nm, value, key == "mass_kg")
         inertia_tables[nm] = t
+        keys["inertia", nm] = {"value": (t, key)}
         t.done()
     if not inertias:
         raise SystemFileError(f"{file}: [[inertia]] must be given at least once, got none")
@@ -345,6 +366,7 @@ def load_assembly(path: str | Path) -> Assembly:
         k = t.number(u["stiffness"], positive=True)
         c = t.number(u["damping"], required=False, default=0.0, nonnegative=True)
         shafts.append(_checked(t, Shaft, nm, (a, b), k, c))
+        keys["shaft", nm] = {"stiffness": (t, u["stiffness"]), "damping": (t, u["damping"])}
         t.done()
 
     meshes = []
@@ -369,6 +391,8 @@ def load_assembly(path: str | Path) -> Assembly:
         law = _law(t, "m")
         fn = t.text("force_name", required=False)
         meshes.append(_checked(t, Mesh, nm, tuple(g), tuple(float(r) for r in radii), k, law, c, fn))
+        keys["mesh", nm] = {"stiffness": (t, "stiffness_N_per_m"), "damping": (t, "damping_N_s_per_m"),
+                            "backlash": (t, "backlash_m"), "base radii": (t, "base_radii_m")}
         t.done()
 
     contacts = []
@@ -383,6 +407,7 @@ def load_assembly(path: str | Path) -> Assembly:
         k = t.number(u["stiffness"], positive=True)
         fn = t.text("force_name", required=False)
         contacts.append(_checked(t, Contact, nm, (a, b), k, OneSidedContact(gap, int(side)), fn))
+        keys["contact", nm] = {"stiffness": (t, u["stiffness"]), "gap": (t, f"gap_{u['x']}")}
         t.done()
 
     clearances = []
@@ -394,6 +419,7 @@ def load_assembly(path: str | Path) -> Assembly:
         law = _law(t, u["x"])
         fn = t.text("force_name", required=False)
         clearances.append(_checked(t, Clearance, nm, (a, b), k, law, fn))
+        keys["clearance", nm] = {"stiffness": (t, u["stiffness"]), "backlash": (t, f"backlash_{u['x']}")}
         t.done()
 
     drags = []
@@ -402,6 +428,7 @@ def load_assembly(path: str | Path) -> Assembly:
         if at not in inertias:
             t.fail("at", "the name of an inertia (" + ", ".join(inertias) + ")", at)
         drags.append(_checked(t, Drag, at, t.number(_units(inertias[at])["force"])))
+        keys["drag", len(drags) - 1] = {"torque": (t, _units(inertias[at])["force"])}
         t.done()
 
     loads = []
@@ -412,6 +439,7 @@ def load_assembly(path: str | Path) -> Assembly:
         u = _units(inertias[at])
         mean = t.number(u["mean"], required=False, default=0.0)
         orders: dict[int, complex] = {}
+        keys["load", len(loads)] = {"mean": (t, u["mean"])}
         raw = t.raw("order", required=False, default=[])
         if not isinstance(raw, list):
             t.fail("order", "an array of tables ([[load.order]])", raw)
@@ -425,6 +453,7 @@ def load_assembly(path: str | Path) -> Assembly:
             amp = ot.number(u["amplitude"], nonnegative=True)
             ph = ot.number("phase_rad", required=False, default=0.0)
             orders[k] = amp * np.exp(1j * ph)
+            keys["load", len(loads)][f"order {k} amplitude"] = (ot, u["amplitude"])
             ot.done()
         loads.append(_checked(t, Load, at, mean, orders))
         t.done()
@@ -451,7 +480,7 @@ def load_assembly(path: str | Path) -> Assembly:
         inertia_tables[nm].fail("name", "the name of an inertia that a shaft, mesh, contact or clearance "
                                 "connects (a load or a drag does not connect it)", nm,
                                 "connect it, or leave it out")
-    _built(a, file)
+    _built(a, file, keys)
     chains = a.chains()
     if len(chains) > 1:
         warnings.warn(SystemFileWarning(
@@ -460,13 +489,45 @@ def load_assembly(path: str | Path) -> Assembly:
     return a
 
 
-def _built(a: Assembly, file: str) -> AssembledSystem:
-    """``a.build()``, its errors (the physical checks of the reduction) naming the file."""
+#: where the values of an assembly were read: (kind, name or index) -> field -> (table, key)
+_Keys = dict[tuple[str, str | int | None], dict[str, tuple[_Table, str]]]
+
+
+def _built(a: Assembly, file: str, keys: _Keys | None = None) -> AssembledSystem:
+    """``a.build()``, its errors (the physical checks of the reduction, the values' ranges) naming the file,
+    and for a value out of range the table and the key it was read from (``keys``).
+
+    Parameters
+    ----------
+    a : Assembly
+        The assembly read from the file.
+    file : str
+        The file, for the messages.
+    keys : dict, optional
+        Where each value was read (see :data:`_Keys`); without it an error names the part and its field.
+
+    Returns
+    -------
+    AssembledSystem
+        The assembly, built.
+
+    Raises
+    ------
+    SystemFileError
+        Naming the file (and the table and the key of a value out of range).
+    """
     try:
         with np.errstate(over="ignore", invalid="ignore", divide="ignore", under="ignore"):
             return a.build()
+    except _PartError as exc:
+        part = exc
     except (ValueError, ArithmeticError) as exc:
         raise SystemFileError(f"{file}: {exc}") from None
+    at = (keys or {}).get((part.kind, part.index if part.index is not None else part.name), {}).get(part.field)
+    if at is None:
+        raise SystemFileError(f"{file}: {part}")
+    table, key = at
+    table.fail(key, part.requirement, part.value, part.hint)
 
 
 def load_system(path: str | Path) -> AssembledSystem:

@@ -176,3 +176,56 @@ def test_assembly_errors_name_the_component():
         dl.Mesh("m", ("a", "b"), (0.0, 1.0), 1.0, dl.ExactBacklash(1.0))
     with pytest.raises(ValueError, match="deflects"):
         dl.Assembly("free", i, 1.0).build()
+
+
+def _chain(inertia_gear: float = 0.02, k_clutch: float = 1500.0, f_ref: float = 10.0,
+           coordinates: tuple[str, ...] | None = None) -> dl.Assembly:
+    """The 3-DOF chain of the system-file tests (flywheel, clutch, gear, backlash, wheel, tyre to ground)."""
+    return dl.Assembly("chain", (dl.Inertia("flywheel", 0.25), dl.Inertia("gear", inertia_gear),
+                                 dl.Inertia("wheel", 0.8)), f_ref,
+                       shafts=(dl.Shaft("clutch", ("flywheel", "gear"), k_clutch, 1.5),
+                               dl.Shaft("tyre", ("wheel", None), 8000.0, 8.0)),
+                       clearances=(dl.Clearance("backlash", ("gear", "wheel"), 5e4,
+                                                dl.ExactBacklash(0.0017453292519943296)),),
+                       loads=(dl.Load("flywheel", 20.0, {1: 30.0}),), coordinates=coordinates)
+
+
+@pytest.mark.parametrize("change, message", [
+    (dict(inertia_gear=1e23), "inertia 'gear' value must be a positive value between 8e-13 and 2.5e+11 kg m^2 "
+                              "here (within a factor 1e+12 of every other inertia: a condition number of the mass "
+                              "matrix at most 1e+12"),
+    (dict(inertia_gear=1e-300), "inertia 'gear' value must be a positive value between 8e-13 and 2.5e+11"),
+    (dict(k_clutch=1e300), "shaft 'clutch' stiffness must be between 4.75e-08 and 1.85e+14 here"),
+    (dict(f_ref=1e300), "reference_frequency must be between 1.05e-05 and 2.58e+08 Hz here"),
+    (dict(coordinates=("clutch",)), "coordinates must be 3 names, one per degree of freedom"),
+])
+def test_values_the_assembled_system_cannot_take_name_the_part_and_the_range(change, message):
+    """Built without a file, the same checks: a ValueError naming the part, its field and the valid range,
+    raised before anything overflows."""
+    import re
+    import warnings
+
+    a = _chain(**change)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(ValueError, match="^" + re.escape(message)):
+            a.build()
+
+
+def test_values_just_inside_the_ranges_build():
+    """The ranges are the stated ones: just inside each, the chain builds, finite and without a warning."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for change in (dict(), dict(inertia_gear=2.4e11), dict(inertia_gear=1e-6), dict(k_clutch=1.8e14),
+                       dict(k_clutch=5e-8), dict(f_ref=2.5e8), dict(f_ref=1.1e-5),
+                       dict(coordinates=("backlash", "clutch", "tyre"))):
+            s = _chain(**change).build()
+            assert s.ndof == 3 and np.all(np.isfinite(s.natural_frequencies())), change
+            assert np.all(np.isfinite(s.linear_amplitude())) and np.all(np.isfinite(s.x_scale)), change
+    # a gear of 1e-12 kg m^2 is within the inertias' range, but it puts the clutch and the backlash 1e6 times
+    # above the tyre's frequency: the stiffness rule says so, with the frequencies that make the spread
+    with pytest.raises(ValueError, match=r"^shaft 'tyre' stiffness must be between 4\.44e\+04 and .* \(6\.5e\+06 to "
+                       r"3\.75e\+07 Hz\).*or the inertias they move\)$"):
+        _chain(inertia_gear=9e-13).build()

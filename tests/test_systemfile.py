@@ -193,9 +193,10 @@ def test_an_inertia_no_component_connects_is_an_error(tmp_path):
 
 
 def test_a_motion_nothing_holds_is_an_error(tmp_path):
-    """A shaft so soft beside the mesh that the reduced stiffness is singular."""
+    """A shaft so soft beside the mesh that the reduced stiffness is singular: its key, out of range."""
     expect(tmp_path, GOOD.replace("stiffness_N_m_per_rad = 900.0", "stiffness_N_m_per_rad = 1e-20"),
-           "the stiffness must be one that holds every motion", "nothing holds the motion of clutch")
+           "[[shaft]] 1 ('clutch'), key 'stiffness_N_m_per_rad' must be between 1.83e-05 and 1.83e+19 here",
+           "(2.15e+03 Hz)", "got 1e-20", "a motion seems held by nothing")
 
 
 def test_a_load_that_opens_the_only_contact_is_an_error(tmp_path):
@@ -266,3 +267,194 @@ def test_a_file_that_cannot_be_read(tmp_path):
     with pytest.raises(FileNotFoundError, match="it is a folder"):
         load_system(tmp_path)
     expect(tmp_path, GOOD.replace("[[shaft]]", "[system2]\nx = 1\n[[shaft]]"), "'system2' must be one of the tables")
+
+
+# -- values the assembled system cannot take: each named at its key, with the range valid beside the others ----
+CHAIN = '''
+[system]
+name = "3-DOF chain with a gear backlash"
+reference_frequency_Hz = 10.0
+[[inertia]]
+name = "flywheel"
+inertia_kg_m2 = 0.25
+[[inertia]]
+name = "gear"
+inertia_kg_m2 = 0.02
+[[inertia]]
+name = "wheel"
+inertia_kg_m2 = 0.8
+[[shaft]]
+name = "clutch"
+between = ["flywheel", "gear"]
+stiffness_N_m_per_rad = 1500.0
+damping_N_m_s_per_rad = 1.5
+[[clearance]]
+name = "backlash"
+between = ["gear", "wheel"]
+backlash_rad = 0.0017453292519943296
+stiffness_N_m_per_rad = 5.0e4
+model = "exact"
+[[shaft]]
+name = "tyre"
+between = ["wheel", "ground"]
+stiffness_N_m_per_rad = 8000.0
+damping_N_m_s_per_rad = 8.0
+[[load]]
+at = "flywheel"
+mean_N_m = 20.0
+[[load.order]]
+order = 1
+amplitude_N_m = 30.0
+'''
+
+
+def expect_quietly(tmp_path, text, *fragments):
+    """:func:`expect`, with every warning an error (nothing overflows on the way to the message)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        msg = expect(tmp_path, text, *fragments)
+    assert "\n" not in msg, msg
+    return msg
+
+
+def test_the_chain_loads(tmp_path):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = load_system(write(tmp_path, CHAIN))
+    assert s.dof_names == ("clutch", "tyre", "backlash") and s.rigid_modes.shape[1] == 0
+
+
+def test_a_reference_frequency_that_overflows_is_refused(tmp_path):
+    """1e300 Hz squares to inf in the linear response; 1e-300 Hz puts 1e300 periods of the system in one."""
+    valid = ("[system], key 'reference_frequency_Hz' must be between 1.05e-05 and 2.58e+08 Hz here (within a "
+             "factor 1e+06 of the natural frequencies with every contact engaged, 10.5 to 258 Hz")
+    msg = expect_quietly(tmp_path, CHAIN.replace("reference_frequency_Hz = 10.0", "reference_frequency_Hz = 1e300"),
+                         valid, "got 1e+300", "loses K to rounding")
+    assert "RuntimeWarning" not in msg
+    expect_quietly(tmp_path, CHAIN.replace("reference_frequency_Hz = 10.0", "reference_frequency_Hz = 1e-300"),
+                   valid, "got 1e-300")
+    for f in ("1.1e-5", "2.5e8"):                               # inside the range: loads
+        load_system(write(tmp_path, CHAIN.replace("reference_frequency_Hz = 10.0", f"reference_frequency_Hz = {f}")))
+
+
+def test_coordinates_must_name_every_degree_of_freedom(tmp_path):
+    """``coordinates`` names the reduced coordinates, all of them: one name is not silently completed."""
+    valid = ("[system], key 'coordinates' must be 3 names, one per degree of freedom (3 inertias less 0 free "
+             "rigid-body motions), of shafts, meshes, contacts or clearances (backlash, clutch, tyre) whose "
+             "deflections are independent")
+    named = CHAIN.replace('reference_frequency_Hz = 10.0', 'reference_frequency_Hz = 10.0\ncoordinates = COORDS')
+    expect_quietly(tmp_path, named.replace("COORDS", '["clutch"]'), valid, "got ['clutch']",
+                   "for example ['clutch', 'tyre', 'backlash']")
+    expect_quietly(tmp_path, named.replace("COORDS", '["clutch", "tyre", "backlash", "clutch2"]'),
+                   "key 'coordinates' must be names of shafts, meshes, contacts or clearances")
+    s = load_system(write(tmp_path, named.replace("COORDS", '["tyre", "backlash", "clutch"]')))
+    assert s.dof_names == ("tyre", "backlash", "clutch")
+    # a free chain: one degree of freedom fewer than inertias
+    free = CHAIN.replace('between = ["wheel", "ground"]', 'between = ["wheel", "flywheel"]')
+    expect_quietly(tmp_path, free.replace('reference_frequency_Hz = 10.0', 'reference_frequency_Hz = 10.0\n'
+                                          'coordinates = ["clutch", "tyre", "backlash"]'),
+                   "key 'coordinates' must be 2 names, one per degree of freedom (3 inertias less 1 free rigid-body "
+                   "motion)", "for example ['clutch', 'tyre']")
+
+
+def test_a_stiffness_that_overflows_names_its_key(tmp_path):
+    """1e300 N m/rad was "nothing holds the motion of clutch, tyre": it is the value that is out of range."""
+    for old, where, valid in (
+            ("stiffness_N_m_per_rad = 1500.0", "[[shaft]] 1 ('clutch')", "between 4.75e-08 and 1.85e+14 here"),
+            ("stiffness_N_m_per_rad = 8000.0", "[[shaft]] 2 ('tyre')", "between"),
+            ("stiffness_N_m_per_rad = 5.0e4", "[[clearance]] 1 ('backlash')", "between 1.58e-09 and 1.95e+14 here")):
+        for bad, shown in (("1e300", "1e+300"), ("1e-300", "1e-300")):
+            msg = expect_quietly(tmp_path, CHAIN.replace(old, old.split(" = ")[0] + f" = {bad}"),
+                                 f"{where}, key 'stiffness_N_m_per_rad' must be {valid}",
+                                 "within a factor 1e+06 of every other component's",
+                                 "a condition number of the stiffness at most 1e+12", f"got {shown}")
+            assert "nothing holds the motion" not in msg
+
+
+def test_an_inertia_out_of_proportion_names_its_key(tmp_path):
+    """1e23 or 1e-300 kg m^2 beside 0.25 and 0.8 was "M must be symmetric positive definite", naming no key."""
+    for bad, shown in (("1e23", "1e+23"), ("1e-300", "1e-300"), ("1e13", "10000000000000.0")):
+        msg = expect_quietly(tmp_path, CHAIN.replace("inertia_kg_m2 = 0.02", f"inertia_kg_m2 = {bad}"),
+                             "[[inertia]] 2 ('gear'), key 'inertia_kg_m2' must be a positive value between 8e-13 "
+                             "and 2.5e+11 kg m^2 here (within a factor 1e+12 of every other inertia: a condition "
+                             "number of the mass matrix at most 1e+12", f"got {shown}")
+        assert "symmetric positive definite" not in msg
+    load_system(write(tmp_path, CHAIN.replace("inertia_kg_m2 = 0.02", "inertia_kg_m2 = 1e11")))   # within
+
+
+@pytest.mark.parametrize("old, new, fragments", [
+    ("damping_N_m_s_per_rad = 1.5", "damping_N_m_s_per_rad = 1e300",
+     ("[[shaft]] 1 ('clutch'), key 'damping_N_m_s_per_rad' must be >= 0 and at most 3.01e+07 here",
+      "at most 1e+06 times the highest natural angular frequency", "got 1e+300")),
+    ("amplitude_N_m = 30.0", "amplitude_N_m = 1e300",
+     ("[[load]] 1, [[load.order]] 1, key 'amplitude_N_m' must be in size at most 1e+100 here", "got 1e+300")),
+    ("mean_N_m = 20.0", "mean_N_m = -1e300", ("[[load]] 1, key 'mean_N_m' must be in size at most 1e+100",)),
+    ("backlash_rad = 0.0017453292519943296", "backlash_rad = 1e300",
+     ("[[clearance]] 1 ('backlash'), key 'backlash_rad' must be between 1e-100 and 2e+95 here", "got 1e+300")),
+])
+def test_other_values_that_overflow_name_their_key(tmp_path, old, new, fragments):
+    """A damping, a load or a gap that the solvers would square into inf: refused at load, at its key."""
+    expect_quietly(tmp_path, CHAIN.replace(old, new), *fragments)
+
+
+def test_base_radii_the_reduction_cannot_weigh_name_their_key(tmp_path):
+    expect_quietly(tmp_path, GOOD.replace("[0.04, 0.03]", "[0.04, 1e-9]"),
+                   "[[mesh]] 1 ('mesh'), key 'base_radii_m' must be two radii between 1e-06 and 1e+06, within a "
+                   "factor 1e+04 of each other (the gear ratio), got [0.04, 1e-09]")
+
+
+def test_a_file_with_a_byte_order_mark_loads(tmp_path):
+    plain = load_system(write(tmp_path, CHAIN))
+    f = tmp_path / "bom.toml"
+    f.write_bytes(b"\xef\xbb\xbf" + CHAIN.encode())
+    s = load_system(f)
+    for k in ("M", "C", "K"):
+        assert (getattr(s, k) == getattr(plain, k)).all()
+
+
+# the factor of each key's value from kg, m, s to g, mm, ms (a value in g mm^2 is 1e9 times its kg m^2)
+_G_MM_MS = {"inertia_kg_m2": 1e9, "mass_kg": 1e3, "stiffness_N_m_per_rad": 1e3, "stiffness_N_per_m": 1e-3,
+            "damping_N_m_s_per_rad": 1e6, "damping_N_s_per_m": 1.0, "reference_frequency_Hz": 1e-3,
+            "torque_N_m": 1e3, "mean_N_m": 1e3, "amplitude_N_m": 1e3, "force_N": 1.0, "mean_N": 1.0,
+            "amplitude_N": 1.0, "backlash_m": 1e3, "gap_m": 1e3, "base_radii_m": 1e3, "eps2_m": 1e3,
+            "sigma_per_m": 1e-3}
+
+
+def _in_g_mm_ms(text: str) -> str:
+    """A system file's text with every value of a key of :data:`_G_MM_MS` in g, mm and ms."""
+    import re
+    import tomllib
+
+    def scaled(m: re.Match) -> str:
+        key, value = m.group(1), tomllib.loads(f"v = {m.group(2)}")["v"]
+        f = _G_MM_MS[key]
+        return f"{key} = " + (repr([x * f for x in value]) if isinstance(value, list) else repr(value * f))
+
+    keys = "|".join(_G_MM_MS)
+    return re.sub(rf"^({keys})[ \t]*=[ \t]*([^#\n]+?)(?=[ \t]*(#|$))", scaled, text, flags=re.M)
+
+
+@pytest.mark.parametrize("source", ["chain", "driveline.toml", "two_gear_pairs.toml", "clearance_oscillator.toml"])
+def test_the_same_system_in_grams_millimetres_and_milliseconds_loads(tmp_path, source):
+    """Values of 1e3 to 1e9 are a unit, not a mistake: the checks are about ratios and overflow. Its natural
+    frequencies, per ms, are the SI ones over 1000."""
+    f = (write(tmp_path, CHAIN, "chain.toml") if source == "chain" else
+         dl.REPO_ROOT / "data" / ("paper" if source == "driveline.toml" else "examples") / source)
+    text = _in_g_mm_ms(f.read_text())
+    if source == "chain":
+        assert "inertia_kg_m2 = 250000000.0" in text and "stiffness_N_m_per_rad = 1500000.0" in text
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        s = load_system(write(tmp_path, text, "scaled.toml"))
+    ref = load_system(f)
+    assert s.dof_names == ref.dof_names
+    assert s.natural_frequencies() * 1e3 == pytest.approx(ref.natural_frequencies(), rel=1e-9)
+
+
+def test_every_data_file_loads_without_a_warning():
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for f in [dl.REPO_ROOT / "data" / "paper" / "driveline.toml",
+                  *sorted((dl.REPO_ROOT / "data" / "examples").glob("*.toml"))]:
+            s = load_system(f)
+            assert s.x_scale.size == s.ndof

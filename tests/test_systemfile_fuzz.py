@@ -19,6 +19,7 @@ import warnings
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
@@ -206,3 +207,40 @@ def test_a_mutated_system_file_gives_a_system_file_error_or_loads(case):
             assert "\n" not in str(exc).rstrip("\n") or "not valid TOML" in str(exc), (log, str(exc))
         except Exception as exc:                      # noqa: BLE001 - what the test is about
             pytest.fail(f"{type(exc).__name__}: {exc} after {log} of {name}")
+
+
+# -- values scaled by any power of ten ----------------------------------------------------------------
+def _numbers(doc: dict) -> list[tuple]:
+    return [p for p in _paths(doc) if isinstance(_parent(doc, p)[p[-1]], float)]
+
+
+@settings(max_examples=200, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(st.sampled_from(sorted(DOCS)),
+       st.lists(st.tuples(st.integers(0, 10**6), st.floats(-300.0, 300.0)), min_size=1, max_size=3))
+def test_a_value_scaled_by_any_power_of_ten_is_refused_at_its_key_or_builds_a_finite_system(name, scalings):
+    """A number of a valid file times 10^e (e in -300..300, one to three of them): either a one-line
+    SystemFileError that names a key (or a physical check of the whole), raised without a numerical
+    warning, or a system whose scales, frequencies and linear response are finite."""
+    doc = copy.deepcopy(DOCS[name])
+    numbers = _numbers(doc)
+    log = []
+    for i, e in scalings:
+        path = numbers[i % len(numbers)]
+        parent = _parent(doc, path)
+        parent[path[-1]] = parent[path[-1]] * 10.0 ** e
+        log.append(f"{path} * 1e{e:+.1f}")
+    f = _TMP / f"scaled_{name}"
+    f.write_text(dumps(doc), encoding="utf-8")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", SystemFileWarning)
+        warnings.simplefilter("error")
+        try:
+            s = load_system(f)
+        except SystemFileError as exc:
+            msg = str(exc)
+            assert msg.startswith(f"{f}: ") and "\n" not in msg, (log, msg)
+            assert ", key '" in msg or msg.startswith(f"{f}: the mean load must be"), (log, msg)
+            return
+        for v in (s.x_scale, s.natural_frequencies(), s.linear_amplitude(), s.x_ref, s.M, s.C, s.K):
+            assert np.all(np.isfinite(v)), log
