@@ -102,3 +102,12 @@ __all__ = [
     "rattle",
     "parallel",
 ]
+
+
+def __getattr__(name: str):
+    """``dl.plotting``, imported when first asked for (matplotlib is not needed to solve)."""
+    if name == "plotting":
+        import importlib
+
+        return importlib.import_module(".plotting", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -21,7 +21,7 @@ def test_the_package_exports_every_drawing_and_nothing_else():
     names = [n for m in plotting.MODULES for n in m.__all__]
     assert len(names) == len(set(names))
     exported = set(plotting.__all__) - {"DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the_page",
-                                         "show_claims", "use_book_style"}
+                                         "show_claims", "use_book_style", "sweep_response"}
     assert exported == set(names)
     for m in plotting.MODULES:
         for n in m.__all__:
@@ -56,3 +56,25 @@ def test_plotting_reads_no_data():
             assert bad not in src, (m.__name__, bad)
         assert not re.search(r"studies\.\w+\(", src), m.__name__   # no study is called
     assert dl.plotting.drawing("effect.smoothing_effect") is plotting.smoothing_effect
+
+
+def test_one_s_own_sweep_is_drawn_from_its_table_with_its_units():
+    """``dl.plotting`` is there without importing it; ``sweep_response`` draws any sweep's table of any
+    system (here a two-mass clearance chain by the exact solver): one panel per output and the force,
+    each labelled with the table's unit; a table it cannot draw is named."""
+    import numpy as np
+
+    import driveline as dl
+
+    s = dl.systemfile.load_system(dl.REPO_ROOT / "data" / "examples" / "clearance_oscillator.toml")
+    df = dl.exact.sweep(s, np.linspace(0.8, 1.2, 5)).to_frame()
+    fig = dl.plotting.sweep_response(df)
+    outs = [c[:-4] for c in df.columns if c.endswith("_max") and c != "force_max"]
+    labels = [ax.get_ylabel() for ax in fig.axes]
+    assert len(fig.axes) == len(outs) + 1
+    for name, label in zip([*outs, "force"], labels):
+        assert label == f"{name} [{df.attrs['units'][name + '_max']}]"
+    with pytest.raises(ValueError, match="outputs must name outputs of the table"):
+        dl.plotting.sweep_response(df, outputs=["nothing"])
+    with pytest.raises(ValueError, match="omega_bar"):
+        dl.plotting.sweep_response(df.drop(columns="omega_bar"))

@@ -22,7 +22,8 @@ module                      drawings (each named as the study it draws)
 Plotting never computes and reads nothing: a drawing takes a study (or a
 table) and draws it. The registry (:data:`driveline.studies.REGISTRY`) names
 each chapter's drawings beside its study; :func:`drawing` resolves such a
-name. The style and the page fitting are in ``driveline.plotting._style``.
+name. The style and the page fitting are in ``driveline.plotting._style``. One's own sweep (any
+solver's table, any system) is drawn by :func:`sweep_response`, which no chapter uses.
 """
 
 from __future__ import annotations
@@ -76,6 +77,7 @@ from .smoothing import (
     fig05_model3_eps2,
     fig06_model_comparison,
 )
+from .sweep import sweep_response
 from .unsmoothed import hbm_without_smoothing
 
 #: the drawing modules, in the order of the studies
@@ -85,7 +87,9 @@ MODULES = (model, smoothing, hbm_sweeps, hbm_vs_ns, feasibility_study, mechanism
 __all__ = ["DPI", "MM", "PAGE_WIDTH", "MODULES", "drawing", "fit_page", "for_the_page", "show_claims",
            "use_book_style",
            # the drawings (every name of the modules' __all__; tests/test_plotting.py checks)
-           "fig02_mesh_force", "fig03_unit_steps", "fig04_model3_order", "fig05_model3_eps2", "fig06_model_comparison", "fig07_model_sweeps", "fig13_eps2_effect", "fig08_hbm_vs_ns", "fig09_time_histories", "fig10_mesh_force", "fig11_spectra_delta2", "fig12_spectra_force", "ns_accuracy", "table3_feasibility", "table3_sigma", "table4_min_eps2", "fig14_eps2_accuracy", "why_hbm_fails", "exact_reference", "smoothing_convergence", "smoothing_effect", "hbm_without_smoothing", "rattle_map"]
+           "fig02_mesh_force", "fig03_unit_steps", "fig04_model3_order", "fig05_model3_eps2", "fig06_model_comparison", "fig07_model_sweeps", "fig13_eps2_effect", "fig08_hbm_vs_ns", "fig09_time_histories", "fig10_mesh_force", "fig11_spectra_delta2", "fig12_spectra_force", "ns_accuracy", "table3_feasibility", "table3_sigma", "table4_min_eps2", "fig14_eps2_accuracy", "why_hbm_fails", "exact_reference", "smoothing_convergence", "smoothing_effect", "hbm_without_smoothing", "rattle_map",
+           # one's own sweep (not a chapter's drawing)
+           "sweep_response"]
 
 
 def drawing(name: str) -> Callable:
