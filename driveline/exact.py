@@ -57,7 +57,7 @@ from .response import Status
 from .system import MechanicalSystem
 
 __all__ = ["ExactResult", "ExactSweep", "ExactBranch", "ShootingProblem", "steady_state", "sweep", "branch",
-           "period_map", "RESULT_STATUS", "SWEEP_STATUS"]
+           "period_map", "verify", "VERIFY_TOL", "RESULT_STATUS", "SWEEP_STATUS"]
 
 #: ExactResult.status: the statuses it can return (:class:`driveline.response.Status`) and their words
 RESULT_STATUS = {
@@ -1166,7 +1166,7 @@ class ExactResult(response.PeriodicResult):
 VERIFY_TOL = {"continuity": 1e-8, "equations": 1e-7, "excursion": 1e-9, "direction": 1e-6}
 
 
-def verify(ex: _Exact, y0: NDArray, omega: float, out: dict[str, Any]) -> str:
+def _verify(ex: _Exact, y0: NDArray, omega: float, out: dict[str, Any]) -> str:
     """Check a period map's orbit by another path than the one that computed it; '' when it holds.
 
     The segments' closed forms are evaluated with NumPy (not the compiled march) on a grid of
@@ -1240,6 +1240,33 @@ def verify(ex: _Exact, y0: NDArray, omega: float, out: dict[str, Any]) -> str:
             return (f"the event at t = {ev.t:.9g} s crosses in direction {ev.direction:+d} with rate "
                     f"{ev.velocity:.3g} (element {ev.element})")
     return ""
+
+
+def verify(result: "ExactResult") -> str:
+    """Check an exact orbit by another path than the one that computed it (what every converged
+    result of :func:`steady_state` and every orbit of :func:`branch` has passed).
+
+    The orbit's period map is recomputed from ``result.y0`` and its segments are checked against the
+    system itself (:data:`VERIFY_TOL`): the equations of motion at samples of every segment, with each
+    element's law evaluated at its deflection and the excitation summed from its harmonics; no
+    deflection leaving its piece inside a segment (an event missed); the state continuous at every
+    switch and back at ``y0`` after the period; every crossing's rate agreeing with its direction.
+
+    Parameters
+    ----------
+    result : ExactResult
+        An orbit of :func:`steady_state` or of a branch.
+
+    Returns
+    -------
+    str
+        What failed and by how much, or ``''`` when every check holds.
+    """
+    if not isinstance(result, ExactResult):
+        _v.fail("result", "an ExactResult (of exact.steady_state or exact.branch)", type(result).__name__)
+    ex = result._ex if result._ex is not None else _Exact(result.system)
+    out = period_map(result.system, result.y0, result.omega_bar, monodromy=False, _ex=ex)
+    return _verify(ex, result.y0, result.omega, out)
 
 
 def _scaled(r: NDArray, ex: _Exact, omega: float) -> float:
@@ -1331,7 +1358,7 @@ def steady_state(
     msg = (f" ({it} shooting iterations, {len(out['events'])} events per period)" if status == 0
            else f" (scaled residual {res:.2g}, tolerance {rtol:g})")
     if status == Status.CONVERGED:
-        why = verify(ex, y, omega, out)
+        why = _verify(ex, y, omega, out)
         if why:
             status, msg = Status.UNVERIFIED, f": {why}"
     return _result(system, ex, y, w, out, status, msg, it, res, counts, t_start, settings)
@@ -1645,7 +1672,7 @@ def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5)
     # every orbit of the path verified by another path (:func:`verify`); the branch ends before the first
     # that fails, which is named
     for i, q in enumerate(pts):
-        why = verify(prob.ex, q.y0, q.omega, {"segments": q._segments, "events": [
+        why = _verify(prob.ex, q.y0, q.omega, {"segments": q._segments, "events": [
             _Event(*row) for row in q.events.itertuples(index=False)]})
         if why:
             pts, U, path_status = pts[:i], U[:i], -1

@@ -188,6 +188,7 @@ def test_the_chain_that_floats_when_its_backlash_opens(amplitude, w):
     system = load_system(_write(CHAIN.format(amplitude=amplitude)))
     r = exact.steady_state(system, w, settle_periods=50, max_iter=90)
     assert r.success, r.message
+    assert exact.verify(r) == ""
     _check_against_dop853(system, r)
 
 
@@ -239,3 +240,18 @@ def test_the_same_chain_in_other_units_gives_the_same_orbit_scaled():
     factor = np.array([b * X if c.startswith("F_") else X for c in cols[1:]])
     np.testing.assert_allclose(lo2, lo1 * factor, rtol=1e-8)
     np.testing.assert_allclose(hi2, hi1 * factor, rtol=1e-8)
+
+
+def test_verify_refuses_an_orbit_moved_off_its_start(drv_exact):
+    """The public check on the paper's driveline: the converged orbit passes; the same result with its
+    start moved by a thousandth of a clearance's rate does not return to it, and says so."""
+    import dataclasses
+
+    r = exact.steady_state(drv_exact, 1.0)
+    assert r.success and exact.verify(r) == ""
+    y = r.y0.copy()
+    y[drv_exact.ndof:] += 1e-3 * r.omega * drv_exact.x_scale
+    moved = dataclasses.replace(r, y0=y)
+    assert "does not return to its start" in exact.verify(moved)
+    with pytest.raises(ValueError, match="result must be an ExactResult"):
+        exact.verify(r.y0)
