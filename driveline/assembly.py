@@ -227,6 +227,9 @@ class Clearance:
         The backlash law (a smoothing model or the exact backlash).
     force_name : str or None, optional
         Name of the force output (default ``F_<name>``).
+    damping : float, optional
+        Viscous damping [N m s/rad or N s/m] on the same deflection, acting always, in contact
+        or not (the book's reading of the mesh damping); default ``0.0``.
     """
 
     name: str
@@ -234,9 +237,11 @@ class Clearance:
     stiffness: float
     law: SmoothingModel
     force_name: str | None = None
+    damping: float = 0.0
 
     def __post_init__(self) -> None:
         _v.real(f"clearance {self.name!r} stiffness", self.stiffness, positive=True)
+        _v.real(f"clearance {self.name!r} damping", self.damping, nonnegative=True)
         if not isinstance(self.law, SmoothingModel):
             _v.fail(f"clearance {self.name!r} law", "a backlash model (dl.ExactBacklash, dl.ModelI, "
                     "dl.ModelII, dl.ModelIII)", self.law)
@@ -705,7 +710,7 @@ class AssembledSystem(System):
             dy = self._dirs[s.name]
             K += s.stiffness * np.outer(dy, dy)
             C += s.damping * np.outer(dy, dy)
-        for m in a.meshes:
+        for m in (*a.meshes, *a.clearances):
             dy = self._dirs[m.name]
             C += m.damping * np.outer(dy, dy)
         self.C, self.K = C, K
@@ -864,7 +869,8 @@ class AssembledSystem(System):
         ones), its entries of the damping matrix within :data:`_LARGEST`."""
         a = self.assembly
         parts = [("shaft", s, s.damping) for s in a.shafts if s.damping > 0] + [
-            ("mesh", m, m.damping) for m in a.meshes if m.damping > 0]
+            ("mesh", m, m.damping) for m in a.meshes if m.damping > 0] + [
+            ("clearance", c, c.damping) for c in a.clearances if c.damping > 0]
         if not parts:
             return
         w_hi = float(np.sqrt(max(float(w2.max()), np.finfo(float).tiny)))

@@ -43,6 +43,7 @@ The format (the book's chapter "Your own driveline" shows whole files;
     between = ["input", "hub"]
     backlash_rad = 0.004
     stiffness_N_m_per_rad = 1e5
+    damping_N_m_s_per_rad = 2.0         # optional, default 0: acts always, in contact or not
     model = "exact"
 
     [[drag]]                            # a constant torque resisting the positive sense
@@ -418,8 +419,10 @@ def load_assembly(path: str | Path) -> Assembly:
         k = t.number(u["stiffness"], positive=True)
         law = _law(t, u["x"])
         fn = t.text("force_name", required=False)
-        clearances.append(_checked(t, Clearance, nm, (a, b), k, law, fn))
-        keys["clearance", nm] = {"stiffness": (t, u["stiffness"]), "backlash": (t, f"backlash_{u['x']}")}
+        c = t.number(u["damping"], required=False, default=0.0, nonnegative=True)
+        clearances.append(_checked(t, Clearance, nm, (a, b), k, law, fn, c))
+        keys["clearance", nm] = {"stiffness": (t, u["stiffness"]), "backlash": (t, f"backlash_{u['x']}"),
+                                 "damping": (t, u["damping"])}
         t.done()
 
     drags = []

@@ -5,6 +5,7 @@ import subprocess
 import sys
 import warnings
 
+import numpy as np
 import pytest
 
 import driveline as dl
@@ -322,6 +323,21 @@ def test_the_chain_loads(tmp_path):
         warnings.simplefilter("error")
         s = load_system(write(tmp_path, CHAIN))
     assert s.dof_names == ("clutch", "tyre", "backlash") and s.rigid_modes.shape[1] == 0
+
+
+def test_a_clearance_s_damping_acts_on_its_deflection_always(tmp_path):
+    """``damping_N_m_s_per_rad`` of a [[clearance]]: c on the clearance's own deflection (its coordinate
+    here), nothing else changed; default 0; a negative one is named."""
+    s0 = load_system(write(tmp_path, CHAIN))
+    s1 = load_system(write(tmp_path, CHAIN.replace('model = "exact"', 'model = "exact"\ndamping_N_m_s_per_rad = 3.0')))
+    d = np.asarray(s1.C) - np.asarray(s0.C)
+    i = s1.dof_names.index("backlash")
+    expected = np.zeros_like(d)
+    expected[i, i] = 3.0
+    np.testing.assert_array_equal(d, expected)
+    np.testing.assert_array_equal(np.asarray(s1.K), np.asarray(s0.K))
+    with pytest.raises(SystemFileError, match=r"\[\[clearance\]\] 1 \('backlash'\), key 'damping_N_m_s_per_rad' must be"):
+        load_system(write(tmp_path, CHAIN.replace('model = "exact"', 'model = "exact"\ndamping_N_m_s_per_rad = -1.0')))
 
 
 def test_a_reference_frequency_that_overflows_is_refused(tmp_path):
