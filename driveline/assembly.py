@@ -1097,12 +1097,16 @@ class AssembledSystem(System):
         """K with the elements in contact, and the constant force that contact adds.
 
         ``sides`` maps an element name to +1 or -1 (in contact on that side) or
-        0 (free); default every gap element on +1. Returns ``(K, f)`` with
-        ``K y - f`` the linear spring force of the contacts.
+        0 (free); an element it leaves out (every element, by default) is
+        *engaged*: a backlash or clearance on its +1 side (both sides give the
+        same stiffness), a one-sided contact on the side where it acts (its
+        ``side``, +1 or -1). Returns ``(K, f)`` with ``K y - f`` the linear
+        spring force of the contacts.
         """
         K, f = self.K.copy(), np.zeros(self.ndof)
         for e in self.elements:
-            s = 1 if sides is None else int(sides.get(e.name, 1))
+            own = e.law.side if isinstance(e.law, OneSidedContact) else 1
+            s = own if sides is None else int(sides.get(e.name, own))
             h = e.law.half_gap if e.law.half_gap is not None else getattr(e.law, "gap", None)
             if h is None or s == 0:
                 continue
@@ -1143,7 +1147,8 @@ class AssembledSystem(System):
         return y
 
     def linear_stiffness(self, engaged: bool = True) -> NDArray[np.float64]:
-        """K with every gap element's stiffness acting (``engaged``) or none."""
+        """K with every gap element's stiffness acting (``engaged``: each backlash and clearance in
+        contact, each one-sided contact on the side where it acts; :meth:`engaged_stiffness`) or none."""
         return self.engaged_stiffness()[0] if engaged else self.K.copy()
 
     def natural_frequencies(self, engaged: bool = True) -> NDArray[np.float64]:

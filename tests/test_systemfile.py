@@ -474,3 +474,23 @@ def test_every_data_file_loads_without_a_warning():
                   *sorted((dl.REPO_ROOT / "data" / "examples").glob("*.toml"))]:
             s = load_system(f)
             assert s.x_scale.size == s.ndof
+
+
+@pytest.mark.parametrize("side", [1, -1])
+def test_engaged_means_each_contact_on_the_side_where_it_acts(tmp_path, side):
+    """``natural_frequencies(engaged=True)``: a one-sided stop counts in contact on its own side, +1 or -1
+    alike (a stop acting on -1 was left out before: 10.5 Hz instead of 17.1 Hz for the first mode)."""
+    text = CHAIN.replace("mean_N_m = 20.0", "mean_N_m = 0.0") + (
+        '[[contact]]\nname = "stop"\nbetween = ["flywheel", "ground"]\ngap_rad = 0.05\n'
+        f"side = {side}\nstiffness_N_m_per_rad = 4e4\n")
+    s = load_system(write(tmp_path, text))
+    K, _ = s.engaged_stiffness()
+    stop = next(e for e in s.elements if e.name == "stop")
+    bl = next(e for e in s.elements if e.name == "backlash")
+    expected = np.asarray(s.K) + 4e4 * np.outer(stop.direction, stop.direction) + 5e4 * np.outer(
+        bl.direction, bl.direction)
+    np.testing.assert_allclose(K, expected, rtol=1e-12)
+    import scipy.linalg as sla
+
+    f = np.sqrt(sla.eigh(expected, np.asarray(s.M), eigvals_only=True)) / (2 * np.pi)
+    np.testing.assert_allclose(s.natural_frequencies(engaged=True), f, rtol=1e-12)
