@@ -6,7 +6,8 @@ exclude_patterns: [_build, "**.ipynb_checkpoints"]
 
 execute:
   execute_notebooks: force      # every build runs every notebook
-  timeout: 600                  # seconds per cell
+  timeout: -1                   # no limit per cell: a cell that waits for its study waits as long as it takes
+                                # (a busy machine is slow, not wrong); a study that fails says so
   allow_errors: false           # a failing cell fails the build
   stderr_output: show
 

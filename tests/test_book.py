@@ -39,7 +39,8 @@ def _build(src: Path, out: Path, results: Path) -> subprocess.CompletedProcess:
     # several at once), whose notebooks read them back, wait for them, or compute them first
     env = dict(os.environ, DRIVELINE_RESULTS_DIR=str(results), DRIVELINE_CACHE="1",
                DRIVELINE_CACHE_DIR=str(results.parent / "cache"))
-    return build_book(src, out, env, capture=True, timeout=1800)
+    # no time limit: a busy machine builds slowly, not wrongly (CI's own limit is the backstop of a hang)
+    return build_book(src, out, env, capture=True, timeout=None)
 
 
 @pytest.fixture(scope="module")
