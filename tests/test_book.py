@@ -12,6 +12,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+from hang import HANG_S
 from prose_math import is_prose, running_words
 
 from driveline import REPO_ROOT
@@ -152,8 +153,8 @@ def browser(tmp_path_factory):
                  f"--user-data-dir={tmp_path_factory.mktemp('chromium-profile')}"):
         opts.add_argument(flag)
     driver = webdriver.Chrome(service=Service(shutil.which("chromedriver")), options=opts)
-    driver.set_page_load_timeout(60)
-    driver.set_script_timeout(60)
+    driver.set_page_load_timeout(HANG_S)
+    driver.set_script_timeout(HANG_S)
     yield driver
     driver.quit()
 

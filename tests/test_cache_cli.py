@@ -6,6 +6,7 @@ import subprocess
 import sys
 
 import pytest
+from hang import HANG_S
 
 from driveline import cache, cli
 
@@ -124,11 +125,11 @@ def test_two_processes_asking_for_one_result_compute_it_once(tmp_path):
            "COUNT_FILE": str(count), "PYTHONPATH": path}
     procs = [subprocess.Popen([sys.executable, str(tmp_path / "slowstudy.py"), "21"], env=env,
                               stdout=subprocess.PIPE, text=True) for _ in range(2)]
-    outs = [p.communicate(timeout=120)[0].strip() for p in procs]
+    outs = [p.communicate(timeout=HANG_S)[0].strip() for p in procs]
     assert outs == ["42", "42"]
     assert count.read_text().splitlines() == ["computed"]
     # another argument is another key and another lock: computed again
-    subprocess.run([sys.executable, str(tmp_path / "slowstudy.py"), "1"], env=env, check=True, timeout=120)
+    subprocess.run([sys.executable, str(tmp_path / "slowstudy.py"), "1"], env=env, check=True, timeout=HANG_S)
     assert count.read_text().splitlines() == ["computed", "computed"]
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import psutil
 import pytest
+from hang import HANG_S
 
 import driveline as dl
 
@@ -41,9 +42,9 @@ SLOW = Path(__file__).parent / "data" / "three_dof_chain.toml"
 #: 0.001 itself a retry of a point can stay long inside one compiled call: see the module's docstring)
 GRID = ["--omega-bar", "0.002:0.004:10", "--amplitude", "20:40:20"]
 #: seconds after its signal when a command still running has hung
-HANG = 60.0
+HANG = HANG_S
 #: seconds to wait for a stage (numba may compile the solver's kernels first, on a busy machine)
-STAGE = 300.0
+STAGE = HANG_S
 CODES = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 
@@ -146,7 +147,7 @@ def _kernels_compiled(tmp_path_factory):
     out = tmp_path_factory.mktemp("warm")
     subprocess.run([sys.executable, "-m", "driveline", "map", str(SLOW), "--omega-bar", "1:1:1", "--amplitude",
                     "20:20:1", "--workers", "1", "--out", str(out)], cwd=dl.REPO_ROOT, capture_output=True,
-                   check=True, timeout=1800)
+                   check=True, timeout=HANG_S)
 
 
 @pytest.fixture(scope="module")
@@ -155,7 +156,7 @@ def _import_kernels_only(tmp_path_factory):
     kernels, which a map then compiles in its estimate (seconds)."""
     cache = tmp_path_factory.mktemp("numba-import-only")
     subprocess.run([sys.executable, "-c", "import driveline"], env={**os.environ, "NUMBA_CACHE_DIR": str(cache)},
-                   cwd=dl.REPO_ROOT, check=True, timeout=1800)
+                   cwd=dl.REPO_ROOT, check=True, timeout=HANG_S)
     return cache
 
 

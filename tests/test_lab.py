@@ -10,6 +10,7 @@ import urllib.request
 
 import pytest
 import yaml
+from hang import HANG_S
 
 from driveline import REPO_ROOT
 
@@ -30,10 +31,10 @@ def test_make_lab_serves_every_chapter_notebook(tmp_path):
                             cwd=REPO_ROOT, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)
     try:
-        listing, deadline = None, time.time() + 120
+        listing, deadline = None, time.time() + HANG_S
         while time.time() < deadline and proc.poll() is None:
             try:
-                with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/contents?token={token}", timeout=5) as r:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/contents?token={token}", timeout=HANG_S) as r:
                     listing = json.load(r)
                 break
             except OSError:
@@ -44,8 +45,8 @@ def test_make_lab_serves_every_chapter_notebook(tmp_path):
         chapters = {ch["file"] for part in toc["parts"] for ch in part["chapters"]}
         expected = {f"{c}.ipynb" for c in chapters if (REPO_ROOT / "book" / f"{c}.ipynb").exists()}
         assert expected <= served, sorted(expected - served)
-        with urllib.request.urlopen(f"http://127.0.0.1:{port}/lab?token={token}", timeout=10) as r:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}/lab?token={token}", timeout=HANG_S) as r:
             assert r.status == 200 and b"JupyterLab" in r.read()
     finally:
         os.killpg(proc.pid, signal.SIGTERM)
-        proc.wait(timeout=30)
+        proc.wait(timeout=HANG_S)

@@ -20,6 +20,7 @@ from types import SimpleNamespace
 import pandas as pd
 import psutil
 import pytest
+from hang import HANG_S
 
 import driveline as dl
 from driveline import cli, parallel, rattle
@@ -382,7 +383,7 @@ def _gone(pid):
 def test_the_command_starts_the_workers_it_is_told(tmp_path, workers, expected):
     p = _start(DISC, "--omega-bar", "0.5:1.5:30", "--amplitude", "0:2:6", "--workers", workers, "--out", tmp_path)
     most, seen = _children_while_running(p)
-    o, e = p.communicate(timeout=120)
+    o, e = p.communicate(timeout=HANG_S)
     assert p.returncode == 0, e
     assert most == expected, (most, o)
     assert all(_gone(k) for k in seen)
@@ -409,7 +410,7 @@ def test_an_interrupt_stops_within_seconds_keeps_every_row_and_leaves_no_worker(
     assert len(workers) == 2
     t0 = time.monotonic()
     os.killpg(p.pid, sig) if to_group else os.kill(p.pid, sig)
-    o, e = p.communicate(timeout=60)            # a hang bound, not a timing: the stop's time is printed
+    o, e = p.communicate(timeout=HANG_S)            # a hang bound, not a timing: the stop's time is printed
     print(f"{signal.Signals(sig).name}: stopped in {time.monotonic() - t0:.2f} s")
     assert p.returncode == code, e
     kept = _rows_in(journal)
@@ -429,7 +430,7 @@ def test_the_workers_do_not_outlive_a_killed_command(tmp_path):
     workers = [c.pid for c in psutil.Process(p.pid).children(recursive=True)]
     assert len(workers) == 2
     p.kill()
-    p.communicate(timeout=30)
+    p.communicate(timeout=HANG_S)
     deadline = time.monotonic() + 60             # a hang bound: they exit as soon as they notice
     while not all(_gone(w) for w in workers) and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -445,7 +446,7 @@ def test_an_unreachable_scheduler_is_named_after_a_few_seconds(tmp_path):
     out = tmp_path / "o"
     p = _start(DISC, "--omega-bar", "0.5:1.5:3", "--amplitude", "0:1:2", "--dask", address, "--out", out)
     try:
-        o, e = p.communicate(timeout=120)          # a hang bound: the command gives up by itself after 5 s
+        o, e = p.communicate(timeout=HANG_S)          # a hang bound: the command gives up by itself after 5 s
     except subprocess.TimeoutExpired:
         p.kill()
         p.communicate()
@@ -473,7 +474,7 @@ def test_a_large_accepted_grid_keeps_memory_and_settings_small(tmp_path):
         most = max(most, proc.memory_info().rss)
         time.sleep(0.05)
     os.kill(p.pid, signal.SIGTERM)
-    _, e = p.communicate(timeout=30)
+    _, e = p.communicate(timeout=HANG_S)
     assert p.returncode == 143, e
     assert _rows_in(journal) > 0
     assert most - base < 40e6, (base, most)

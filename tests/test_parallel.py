@@ -10,6 +10,7 @@ import time
 
 import psutil
 import pytest
+from hang import HANG_S
 
 from driveline import parallel
 
@@ -146,7 +147,7 @@ def test_a_signal_while_the_workers_start_never_reaches_their_python_code():
         pids = [int(p.stdout.readline().split()[1]) for _ in range(2)]
         for pid in pids:                    # Ctrl-C reaches the workers too (a terminal signals the group)
             os.kill(pid, signal.SIGINT)
-        out, err = p.communicate(timeout=120)
+        out, err = p.communicate(timeout=HANG_S)
     finally:
         p.kill()
     assert p.returncode == 0, err
