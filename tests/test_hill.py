@@ -91,3 +91,50 @@ def test_hill_matches_the_monodromy_along_the_driveline_hbm_orbit_at_n8(p, omega
     assert mods[1] - mods[2] > 0.2   # the two slow pairs, each once
     if omega_bar == 1.0:
         assert np.sum(np.isclose(np.abs(before), 0.98116, atol=1e-5)) == 4
+
+
+def test_hills_spectrum_holds_the_selected_exponents_and_its_eigenvalues_alone_are_the_same(p):
+    q = hbm.solve(dl.Driveline(p), 1.0, harmonics=8)
+    z = q.coefficients.ravel()
+    s, V = q.hb.hill_spectrum(z, q.omega_bar)
+    assert s.size == V.shape[1] == 2 * q.hb.size
+    np.testing.assert_allclose(q.hb.select_exponents(s, V, q.omega_bar), q.hb.hill_exponents(z, q.omega_bar))
+    sel = q.hb.hill_exponents(z, q.omega_bar)
+    assert all(np.min(np.abs(s - x)) < 1e-9 * max(1.0, abs(x)) for x in sel)
+    alone = q.hb.hill_spectrum(z, q.omega_bar, vectors=False)
+    assert all(np.min(np.abs(alone - x)) < 1e-6 * max(1.0, abs(x)) for x in s)
+
+
+def test_the_contact_harmonic_is_the_mesh_modes_frequency(p):
+    """In double-sided contact the perturbation's fastest motion is the linear system's with the full mesh
+    stiffness: its largest natural frequency over Omega."""
+    sysm = dl.Driveline(p)
+    q = hbm.solve(sysm, 1.0, harmonics=8)
+    assert q.stats()["delta2_max"] > 0.5 * p.b        # in contact during the period
+    M, C, K = (np.asarray(a, float) for a in (sysm.M, sysm.C, sysm.K))
+    x = np.zeros((M.shape[0], 1))
+    x[1] = 0.5 * p.b + 10 * p.eps2                     # deep in contact: the full mesh stiffness
+    Kc = K + sysm.nonlinear_jacobian(x[:, 0])
+    n = M.shape[0]
+    A = np.block([[np.zeros((n, n)), np.eye(n)], [-np.linalg.solve(M, Kc), -np.linalg.solve(M, C)]])
+    expected = np.max(np.abs(np.linalg.eigvals(A).imag)) / q.hb.Omega(q.omega_bar)
+    assert me.contact_harmonic(sysm, q) == pytest.approx(expected, rel=1e-6)
+    assert 50 < expected < 150          # far above the orbit's N
+
+
+@pytest.mark.slow
+def test_raising_the_perturbations_harmonics_brings_hill_to_the_monodromy(p):
+    """Model III at N = 8, omega_bar 1.11763 (the outer sheet where Hill and the monodromy along the orbit
+    differ by 0.65 in a sorted modulus): the monodromy's real multiplier 0.649 is in none of Hill's
+    eigenvalues at the orbit's own N, with its samples or 16 times as many, and is held within 0.05 once the
+    perturbation reaches 2.5 times the contact harmonic; the orbit is the same throughout."""
+    sysm = dl.Driveline(p)
+    sw = hbm.sweep(sysm, (0.5, 1.5), harmonics=8, n_time=hbm.default_n_time(8))
+    q = sw.at(1.11763)[0]
+    mono = me.hbm_orbit_monodromy(sysm, q)
+    hbm.stability(q)
+    assert me.spectrum_distance(q.multipliers, mono)[0] > me.HILL_MATCH   # the disagreement
+    nc = me.contact_harmonic(sysm, q)
+    r = me.hill_refinement(sysm, q, (8, 8, int(np.ceil(2.5 * nc))), mono, (q.hb.n_time, 16 * q.hb.n_time, None))
+    assert list(r["contains"]) == [False, False, True], r      # held by the spectrum once resolved
+    assert r["spectrum_distance"].iloc[2] < 0.2 * r["spectrum_distance"].iloc[0]

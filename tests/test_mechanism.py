@@ -194,3 +194,36 @@ def test_crossing_changes_count_the_truncated_orbits_crossings_of_the_flanks():
     ch = me.crossing_changes(sw, h, n_time=512)
     assert list(ch["index"]) == [1] and ch["omega_bar"].iloc[0] == pytest.approx(0.915)
     assert (ch["count_before"].iloc[0], ch["count_after"].iloc[0]) == (0, 4)
+
+
+def _refinement(own_selected, top_selected, top_spectrum):
+    rows = []
+    for (w, sh, kind), a, b, c in zip([(1.07, 0, "outer"), (1.07, 1, "middle")], own_selected, top_selected,
+                                      top_spectrum):
+        for N, nt, sel, spec in ((8, 512, a, 0.6), (8, 8192, a, 0.6), (205, 16384, b, c)):
+            rows.append({"harmonics": 8, "omega_bar": w, "sheet": sh, "sheets": 3, "sheet_kind": kind,
+                         "orbit_abs_diff": a, "contact_harmonic": 81.9, "perturbation_harmonics": N, "n_time": nt,
+                         "spectrum_distance": spec, "contains": spec <= me.HILL_MATCH, "selected_abs_diff": sel})
+    return pd.DataFrame(rows)
+
+
+@pytest.mark.parametrize("own, top, spectrum, status", [
+    ((0.6, 60.0), (0.01, 0.03), (0.02, 0.01), "confirmed"),
+    ((0.6, 60.0), (0.7, 0.03), (0.02, 0.01), "partly confirmed"),      # resolved, but the selection misses
+    ((0.6, 60.0), (0.7, 0.6), (0.3, 0.2), "refuted"),                  # not resolved by the perturbation's N
+], ids=["resolved", "selection-misses", "not-resolved"])
+def test_the_truncation_verdict_is_decided_by_the_refinement(own, top, spectrum, status):
+    s = _study()
+    frames = {**s.frames, "hill_refinement": _refinement(own, top, spectrum)}
+    c = me.why_claims(frames, (6, 8, 10)).set_index("claim")
+    assert c.loc["hill_mismatch_is_truncation", "status"] == status
+    assert "N = 8, omega_bar 1.07, sheet 1 (middle)" in c.loc["hill_mismatch_is_truncation", "ours"]
+    text = me.findings(Study("why", frames, c.reset_index(), s.settings))
+    agree = sum(t <= me.HILL_MATCH and p <= me.HILL_MATCH for t, p in zip(top, spectrum))
+    assert f"agree with the monodromy's at {agree} of 2" in text and "Why Hill and the monodromy disagree" in text
+
+
+def test_the_truncation_claims_tolerance_is_the_hill_match():
+    from driveline.claims import load_claims
+
+    assert me.HILL_MATCH == load_claims()["hill_mismatch_is_truncation"].threshold

@@ -635,18 +635,52 @@ class HarmonicBalance:
         linear system, a Duffing oscillator's three sheets and the driveline
         against the monodromy along the HBM orbit itself.
         """
+        return self.select_exponents(*self.hill_spectrum(z, omega_bar), omega_bar)
+
+    def select_exponents(self, s: NDArray[np.complex128], V: NDArray[np.complex128],
+                         omega_bar: float) -> NDArray[np.complex128]:
+        """The 2 ndof Floquet exponents among Hill's eigenvalues ``s`` (eigenvectors ``V``, as
+        :meth:`hill_spectrum` returns them), selected as :meth:`hill_exponents` says."""
+        return _select_exponents(s, V[:self.size], self.ndof, self.N, self.Omega(omega_bar))
+
+    def hill_spectrum(self, z: NDArray[np.float64], omega_bar: float, vectors: bool = True) -> Any:
+        """All eigenvalues of Hill's problem [1/s] (and its eigenvectors), unselected.
+
+        The quadratic eigenproblem of :meth:`hill_exponents` in its first-order
+        form ``[Y, sY]`` (the mass ``M (x) I`` is invertible): a standard
+        eigenproblem of size ``2 ndof (2N + 1)``, whose ``2 ndof (2N + 1)``
+        eigenvalues hold every family ``lambda + i k Omega`` the truncation
+        resolves and the spurious members at its edge.
+
+        Parameters
+        ----------
+        z : ndarray
+            The coefficients of the periodic solution (``ndof (2N + 1)``).
+        omega_bar : float
+            Its dimensionless excitation frequency.
+        vectors : bool, optional
+            Return the eigenvectors too (default); without them the
+            eigenvalues alone are computed, several times faster.
+
+        Returns
+        -------
+        s : ndarray of complex
+            The eigenvalues [1/s].
+        V : ndarray of complex, shape (2 ndof (2N + 1), s.size)
+            The eigenvectors (columns; the first half is ``Y``); only when
+            ``vectors`` is true.
+        """
         _, J0, _, _ = self.residual(z, omega_bar)
         W = self.Omega(omega_bar)
         D1 = self._CI + 2.0 * W * self._MD
         n = self.size
-        # first-order form in [Y, sY]: the mass M (x) I is invertible, so a
-        # standard eigenproblem of size 2n
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
         A[n:, :n] = -self._MinvI @ J0
         A[n:, n:] = -self._MinvI @ D1
-        s, V = sla.eig(A, overwrite_a=True, check_finite=False)
-        return _select_exponents(s, V[:n], self.ndof, self.N, W)
+        if not vectors:
+            return sla.eigvals(A, overwrite_a=True, check_finite=False)
+        return sla.eig(A, overwrite_a=True, check_finite=False)
 
     # -- results ---------------------------------------------------------------------
     def evaluate(self, z: NDArray[np.float64], t: NDArray[np.float64], omega_bar: float) -> NDArray:

@@ -50,7 +50,8 @@ from .unsmoothed import exact_branch
 __all__ = ["sheet_counts", "stability_changes", "grazing_events", "failure_diagnosis", "reversal",
            "crossing_kind", "classify_changes", "hill_check", "stop_events", "EVENT_COLUMNS", "crossing_changes",
            "fold_grazing", "CROSSING_SAMPLES", "GRAZING_BORN", "between_folds", "stops_table", "why_claims", "findings",
-           "why_hbm_fails", "hbm_orbit_monodromy", "spectrum_distance", "HILL_GRID", "HILL_MATCH", "MONODROMY_RTOL",
+           "why_hbm_fails", "hbm_orbit_monodromy", "spectrum_distance", "contact_harmonic", "hill_refinement",
+           "refine_disagreements", "HILL_REFINE", "HILL_REFINE_SAMPLES", "HILL_GRID", "HILL_MATCH", "MONODROMY_RTOL",
            "FOLD_MATCH", "SAME_ORBIT", "DISTINCT_ORBIT", "MOST_BETWEEN", "RESOLVED"]
 
 #: the frequencies of the Hill-monodromy check
@@ -306,6 +307,28 @@ MONODROMY_RTOL = 1e-10
 HILL_MATCH = 0.05
 
 
+def _variational_matrix(system: Any, q: hbm.HBMResult) -> Any:
+    """``A(t)`` of the variational equation ``y' = A(t) y`` along the truncated HBM orbit of ``q``, in the
+    scaled coordinates (displacements over ``x_scale``, velocities over ``x_scale`` Omega)."""
+    M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
+    n = M.shape[0]
+    Minv = np.linalg.inv(M)
+    W = 2 * np.pi / q.period
+    s = np.concatenate([np.asarray(system.x_scale, dtype=float), np.asarray(system.x_scale, dtype=float) * W])
+    Z = q.coefficients.reshape(n, -1)
+    k = np.arange(1, (Z.shape[1] - 1) // 2 + 1)
+
+    def A(t: float) -> np.ndarray:
+        x = Z[:, 0] + Z[:, 1::2] @ np.cos(k * W * t) + Z[:, 2::2] @ np.sin(k * W * t)
+        out = np.zeros((2 * n, 2 * n))
+        out[:n, n:] = np.eye(n)
+        out[n:, :n] = -Minv @ (K + system.nonlinear_jacobian(x))
+        out[n:, n:] = -Minv @ C
+        return out * (s[None, :] / s[:, None])   # S^-1 A S
+
+    return A
+
+
 def hbm_orbit_monodromy(system: Any, q: hbm.HBMResult, rtol: float = MONODROMY_RTOL) -> np.ndarray:
     """The Floquet multipliers of the variational equation along the HBM orbit itself.
 
@@ -337,22 +360,11 @@ def hbm_orbit_monodromy(system: Any, q: hbm.HBMResult, rtol: float = MONODROMY_R
     """
     if not (isinstance(rtol, (int, float)) and 0 < rtol < 1):
         raise ValueError(f"rtol must be a number in (0, 1), got {rtol!r}")
-    M, C, K = (np.asarray(a, dtype=float) for a in (system.M, system.C, system.K))
-    n = M.shape[0]
-    Minv = np.linalg.inv(M)
-    W = 2 * np.pi / q.period
-    s = np.concatenate([np.asarray(system.x_scale, dtype=float), np.asarray(system.x_scale, dtype=float) * W])
-    Z = q.coefficients.reshape(n, -1)
-    k = np.arange(1, (Z.shape[1] - 1) // 2 + 1)
+    A = _variational_matrix(system, q)
+    n = q.coefficients.shape[0]
 
     def rhs(t: float, y: np.ndarray) -> np.ndarray:
-        x = Z[:, 0] + Z[:, 1::2] @ np.cos(k * W * t) + Z[:, 2::2] @ np.sin(k * W * t)
-        A = np.zeros((2 * n, 2 * n))
-        A[:n, n:] = np.eye(n)
-        A[n:, :n] = -Minv @ (K + system.nonlinear_jacobian(x))
-        A[n:, n:] = -Minv @ C
-        A = A * (s[None, :] / s[:, None])   # in the scaled coordinates: S^-1 A S
-        return (A @ y.reshape(2 * n, 2 * n)).ravel()
+        return (A(t) @ y.reshape(2 * n, 2 * n)).ravel()
 
     r = solve_ivp(rhs, (0.0, q.period), np.eye(2 * n).ravel(), method="DOP853", rtol=rtol, atol=rtol * 1e-2)
     if not r.success:
@@ -387,6 +399,155 @@ def spectrum_distance(a: Any, b: Any) -> tuple[float, float]:
     d = np.abs(a[:, None] - b[None, :])
     i, j = linear_sum_assignment(d)
     return float(np.max(np.abs(np.sort(np.abs(a)) - np.sort(np.abs(b))))), float(np.max(d[i, j]))
+
+
+#: the perturbation's harmonics of Hill's refinement, in multiples of the contact harmonic
+#: (:func:`contact_harmonic`): the largest is where Hill's spectrum must hold the monodromy's multipliers
+HILL_REFINE = (1.0, 2.5)
+
+#: the samples per period of Hill's refinement at the orbit's own N, in multiples of its own: a sampling of the
+#: Jacobian that is not the cause leaves the distance where it was
+HILL_REFINE_SAMPLES = 16
+
+
+def contact_harmonic(system: Any, q: hbm.HBMResult, samples: int = 512) -> float:
+    """The harmonic of the fastest motion of the perturbation along the HBM orbit of ``q``.
+
+    The largest imaginary part of the eigenvalues of the variational
+    equation's frozen matrix ``A(t)`` over ``samples`` instants of the
+    period, over the excitation's angular frequency Omega: for the driveline
+    in contact, the mesh mode's frequency (about 79 Omega at omega_bar 1.12).
+    A perturbation truncated below this harmonic cannot hold that motion.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system of the solution.
+    q : hbm.HBMResult
+        A converged HBM solution.
+    samples : int, optional
+        Instants of the period; default ``512``.
+
+    Returns
+    -------
+    float
+        The harmonic (a multiple of Omega, not rounded).
+    """
+    A = _variational_matrix(system, q)
+    W = 2 * np.pi / q.period
+    return float(max(np.max(np.abs(np.linalg.eigvals(A(t)).imag))
+                     for t in np.arange(samples) * q.period / samples) / W)
+
+
+def hill_refinement(system: Any, q: hbm.HBMResult, harmonics: tuple[int, ...],
+                    monodromy: np.ndarray | None = None, n_time: tuple[int | None, ...] | None = None,
+                    ) -> pd.DataFrame:
+    """Hill's spectrum on the orbit of ``q`` with the perturbation truncated to other N, against the
+    monodromy along that orbit: a test that separates the truncation of the perturbation as the cause of a
+    disagreement.
+
+    The orbit stays the solution's (its coefficients padded with zero
+    harmonics, :func:`driveline.hbm.resize`); only the perturbation's
+    harmonics (and the Jacobian's samples) change. Each of the monodromy's
+    multipliers is looked for among *all* of Hill's eigenvalues (every family
+    member gives the same multiplier), so the test does not rest on the
+    selection; the selected multipliers are compared beside it.
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system of the solution.
+    q : hbm.HBMResult
+        A converged HBM solution.
+    harmonics : tuple of int
+        The perturbation's harmonics, one row each.
+    monodromy : ndarray of complex, optional
+        The multipliers of :func:`hbm_orbit_monodromy` (computed when omitted).
+    n_time : tuple of int or None, optional
+        The samples per period of each row (None: the default for its N).
+
+    Returns
+    -------
+    DataFrame
+        One row per N: ``perturbation_harmonics``, ``n_time``,
+        ``spectrum_distance`` (the largest over the monodromy's multipliers of
+        the distance to the nearest of Hill's, over ``max(1, |mu|)``),
+        ``contains`` (within :data:`HILL_MATCH`), ``selected_abs_diff`` (the
+        sorted moduli of the selected multipliers against the monodromy's,
+        :func:`spectrum_distance`).
+    """
+    mu_o = hbm_orbit_monodromy(system, q) if monodromy is None else np.asarray(monodromy, dtype=complex)
+    n_time = (None,) * len(harmonics) if n_time is None else tuple(n_time)
+    if len(n_time) != len(harmonics):
+        raise ValueError(f"n_time must give one value per harmonics ({len(harmonics)}), got {len(n_time)}")
+    rows = []
+    for N, nt in zip(harmonics, n_time):
+        hb = hbm.HarmonicBalance(system, int(N), n_time=nt)
+        z = hbm.resize(q.coefficients, int(N)).ravel()
+        s, V = hb.hill_spectrum(z, q.omega_bar)
+        sel = hb.select_exponents(s, V, q.omega_bar)
+        with np.errstate(over="ignore", invalid="ignore"):
+            mu = np.exp(s * q.period)
+            mu_sel = np.exp(sel * q.period)
+        near = np.array([np.min(np.abs(mu - m)) for m in mu_o]) / np.maximum(1.0, np.abs(mu_o))
+        dist = float(np.max(near))
+        rows.append({"perturbation_harmonics": int(N), "n_time": hb.n_time, "spectrum_distance": dist,
+                     "contains": bool(dist <= HILL_MATCH), "selected_abs_diff": spectrum_distance(mu_sel, mu_o)[0]})
+    return pd.DataFrame(rows, columns=["perturbation_harmonics", "n_time", "spectrum_distance", "contains",
+                                       "selected_abs_diff"])
+
+
+def refine_disagreements(system: Any, sw: hbm.HBMSweep, hc: pd.DataFrame,
+                         factors: tuple[float, ...] = HILL_REFINE,
+                         samples: int = HILL_REFINE_SAMPLES) -> pd.DataFrame:
+    """Hill's refinement (:func:`hill_refinement`) at the worst disagreement of Hill with the monodromy
+    among the outer sheets of a branch and among its middle ones (rows of :func:`hill_check`).
+
+    At each, the perturbation at the orbit's own N (its samples, and
+    ``samples`` times as many), and at each of ``factors`` times its
+    :func:`contact_harmonic` (rounded up).
+
+    Parameters
+    ----------
+    system : MechanicalSystem
+        The system of the branch.
+    sw : hbm.HBMSweep
+        The branch the rows were taken on.
+    hc : DataFrame
+        Its rows of :func:`hill_check`.
+    factors : tuple of float, optional
+        The perturbation's harmonics in multiples of the contact harmonic;
+        default :data:`HILL_REFINE`.
+    samples : int, optional
+        The multiple of the orbit's own samples of the second row; default
+        :data:`HILL_REFINE_SAMPLES`.
+
+    Returns
+    -------
+    DataFrame
+        The rows of :func:`hill_refinement` with ``omega_bar``, ``sheet``,
+        ``sheets``, ``sheet_kind`` ("outer" or "middle"), ``orbit_abs_diff``
+        (the disagreement at the orbit's own N) and ``contact_harmonic``.
+    """
+    bad = hc[~hc["hill_agrees_orbit"].astype(bool)].copy()
+    if not len(bad):
+        return pd.DataFrame()
+    bad["sheet_kind"] = np.where((bad["sheet"] == 0) | (bad["sheet"] == bad["sheets"] - 1), "outer", "middle")
+    bad = bad.assign(_d=bad["orbit_abs_diff"].fillna(np.inf))
+    out = []
+    for kind, g in bad.groupby("sheet_kind", sort=True):
+        row = g.sort_values("_d", ascending=False, kind="stable").iloc[0]
+        q = sw.at(float(row["omega_bar"]))[int(row["sheet"])]
+        N = q.hb.N
+        nc = contact_harmonic(system, q)
+        Ns = (N, N, *(max(N, math.ceil(f * nc)) for f in factors))
+        nts = (q.hb.n_time, samples * q.hb.n_time, *(None for _ in factors))
+        r = hill_refinement(system, q, Ns, hbm_orbit_monodromy(system, q), nts)
+        out.append(r.assign(omega_bar=float(row["omega_bar"]), sheet=int(row["sheet"]), sheets=int(row["sheets"]),
+                            sheet_kind=kind, orbit_abs_diff=float(row["orbit_abs_diff"]), contact_harmonic=nc))
+    cols = ["omega_bar", "sheet", "sheets", "sheet_kind", "orbit_abs_diff", "contact_harmonic",
+            "perturbation_harmonics", "n_time", "spectrum_distance", "contains", "selected_abs_diff"]
+    return pd.concat(out, ignore_index=True)[cols]
 
 
 def _coordinate_distances(system: Any, x: np.ndarray, ref: np.ndarray) -> np.ndarray:
@@ -675,6 +836,9 @@ def _branch_task(params: DrivelineParams, harmonics: int, grid: np.ndarray, with
         hc = hill_check(Driveline(params), sw, tuple(hill_grid) + mids)
         out["hill_check"] = hc.assign(harmonics=harmonics,
                                       where=np.where(np.isin(hc["omega_bar"], mids), "between folds", "grid"))
+        ref = refine_disagreements(Driveline(params), sw, hc)
+        if len(ref):
+            out["hill_refinement"] = ref.assign(harmonics=harmonics)
     if with_figure:
         out["sweep"] = df.assign(case=f"N={harmonics}", harmonics=harmonics)
         if len(folds):
@@ -861,6 +1025,30 @@ def why_claims(frames: dict[str, pd.DataFrame], harmonics: tuple[int, ...]) -> p
                  f"{int(hc['ns_converged'].astype(bool).sum())} of {len(hc)}, within {SAME_ORBIT:g} of the HBM orbit "
                  f"in every coordinate over its scale at {int(hc['same_orbit'].astype(bool).sum())}",
             claims=claims))
+    hr = frames.get("hill_refinement")
+    if hr is not None and len(hr):
+        per, parts = {}, []
+        for (N, w, sh), g in hr.groupby(["harmonics", "omega_bar", "sheet"], sort=True):
+            own = g[g["perturbation_harmonics"] == N]
+            top = g[g["perturbation_harmonics"] == g["perturbation_harmonics"].max()].iloc[-1]
+            agrees = bool(top["contains"]) and float(top["selected_abs_diff"]) <= HILL_MATCH
+            holds = bool(len(own) and (own["selected_abs_diff"] > HILL_MATCH).all() and agrees)
+            label = f"N = {int(N)}, omega_bar {w:.5g}, sheet {int(sh)} ({g['sheet_kind'].iloc[0]})"
+            per[label] = holds
+            parts.append(f"{label}: selected {float(own['selected_abs_diff'].min()):.2g} and spectrum "
+                         f"{float(own['spectrum_distance'].min()):.2g} at its own N (samples x1, "
+                         f"x{HILL_REFINE_SAMPLES}); {float(top['selected_abs_diff']):.2g} and "
+                         f"{float(top['spectrum_distance']):.2g} with the perturbation at N = "
+                         f"{int(top['perturbation_harmonics'])} (contact harmonic "
+                         f"{float(g['contact_harmonic'].iloc[0]):.3g})")
+        rows.append(verdict(
+            "hill_mismatch_is_truncation", "; ".join(parts), settings=per,
+            note=f"the worst disagreement among the outer and among the middle sheets of each N, the orbit kept and "
+                 f"the perturbation's N raised to {' and '.join(f'{f:g}' for f in HILL_REFINE)} times the contact "
+                 f"harmonic (the fastest motion of the variational equation over Omega); 'selected': the sorted "
+                 f"moduli of Hill's selected multipliers against the monodromy's; 'spectrum': each monodromy "
+                 f"multiplier's distance to the nearest of all Hill's eigenvalues, over max(1, |mu|)",
+            claims=claims))
     if len(fo) and "crossing_change_distance" in fo:
         per, parts = {}, []
         for N, g in fo.groupby("harmonics"):
@@ -933,7 +1121,8 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
                                                             for N in sorted(harmonics, reverse=True)])
     parts = sorted(parts, key=lambda d: d["reversal"]["harmonics"])
     cat = {k: pd.concat([d[k] for d in parts if k in d], ignore_index=True)
-           for k in ("folds", "bifurcations", "sheets", "sweep", "at_fold", "hill_check", "crossing_changes")
+           for k in ("folds", "bifurcations", "sheets", "sweep", "at_fold", "hill_check", "crossing_changes",
+                     "hill_refinement")
            if any(k in d for d in parts)}
     br = exact_branch(p)
     stops = stops_table(stop_mechanisms(p, procs, tuple(stop_variants), tuple(harmonics), workers))
@@ -957,6 +1146,7 @@ def why_hbm_fails(params: DrivelineParams | None = None, harmonics: tuple[int, .
               "bifurcations": cat["bifurcations"], "sheets": cat["sheets"],
               "reversal": pd.DataFrame([d["reversal"] for d in parts]),
               "hill_check": hill.drop(columns=["ns_seconds"], errors="ignore"),
+              "hill_refinement": cat.get("hill_refinement", pd.DataFrame()),
               "sweep": cat.get("sweep", pd.DataFrame()), "at_fold": at_fold, "timing": timing}
     m3 = Driveline(p).backlash
     return Study("why", frames, why_claims(frames, tuple(harmonics)),
@@ -1080,4 +1270,33 @@ def findings(study: Study) -> str:
                + ": the time integration has fewer orbits there than the harmonic balance has sheets, so Hill's "
                "unstable middle sheets have no counterpart to check against." if len(multi) else "")
             + " Table `hill_check`.")
+    hr = study.frames.get("hill_refinement")
+    if hr is not None and len(hr):
+        cases = []
+        for (N, w, sh), g in hr.groupby(["harmonics", "omega_bar", "sheet"], sort=True):
+            own = g[g["perturbation_harmonics"] == N]
+            top = g[g["perturbation_harmonics"] == g["perturbation_harmonics"].max()].iloc[-1]
+            cases.append(f"N = {int(N)} at {w:.5g} (sheet {int(sh)}, {g['sheet_kind'].iloc[0]}; contact harmonic "
+                         f"{float(g['contact_harmonic'].iloc[0]):.3g}): {float(own['spectrum_distance'].max()):.2g}"
+                         f" at its own N, {float(top['spectrum_distance']):.2g} at N = "
+                         f"{int(top['perturbation_harmonics'])}, where the selected multipliers differ from the "
+                         f"monodromy's by {float(top['selected_abs_diff']):.2g}")
+        tops = [g.sort_values("perturbation_harmonics", kind="stable").iloc[-1]
+                for _, g in hr.groupby(["harmonics", "omega_bar", "sheet"])]
+        held = sum(bool(t["contains"]) for t in tops)
+        agree = sum(bool(t["contains"]) and float(t["selected_abs_diff"]) <= HILL_MATCH for t in tops)
+        n = hr.groupby(["harmonics", "omega_bar", "sheet"]).ngroups
+        out.append(
+            "**Why Hill and the monodromy disagree.** In contact the gear pair's perturbation oscillates at the mesh "
+            "mode's frequency, a harmonic of the excitation far above the orbit's N (the contact harmonic: the "
+            "largest imaginary part of the frozen variational matrix's eigenvalues over Omega). At the worst "
+            "disagreement among the outer and among the middle sheets of each N, the orbit is kept and the "
+            "perturbation's harmonics are raised; each of the monodromy's multipliers is looked for among all of "
+            "Hill's eigenvalues (the largest distance, over max(1, |mu|)): "
+            + "; ".join(cases)
+            + f". With the perturbation at {HILL_REFINE[-1]:g} times the contact harmonic, Hill's spectrum holds "
+            f"every monodromy multiplier within {HILL_MATCH:g} at {held} of {n}, and the selected multipliers "
+            f"agree with the monodromy's at {agree} of {n}. {HILL_REFINE_SAMPLES} times the samples at the orbit's "
+            "own N do not bring them together (the `n_time` rows), so the Jacobian's sampling is not the cause. "
+            "Table `hill_refinement`.")
     return "\n\n".join(out)
