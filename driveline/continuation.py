@@ -24,7 +24,7 @@ from . import _validate as _v
 from ._newton import MAX_HALVINGS, newton
 
 __all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_change",
-           "ORIENT_CONTINUOUS",
+           "ORIENT_CONTINUOUS", "travel",
            "locate_fold", "MESSAGES", "END",
            "STEP_MIN", "MAX_STEPS", "TURNED_BACK", "STOPPED"]
 
@@ -149,6 +149,48 @@ def orientation(Ju: NDArray, Jl: NDArray, t: NDArray) -> float:
     A[n] = t
     sign, _ = np.linalg.slogdet(A)
     return float(sign)
+
+
+def travel(t: NDArray, t_new: NDArray, orient: float, o_new: float) -> tuple[NDArray, float]:
+    """The direction of travel at a new point of the path, and the orientation to keep.
+
+    The bordered determinant's sign is ``sign(det dr/du) * sign(t_lam)``
+    (:func:`orientation`): constant along a regular branch, folds included
+    (where both factors change sign). Where it changes, one factor did:
+
+    * ``det dr/du`` alone, with the tangent continuous (``t_new . t`` at
+      least :data:`ORIENT_CONTINUOUS`) and its lam component of the same sign:
+      the path crossed a branch point (a symmetric system's branch), and the
+      sign of travel follows the determinant;
+    * otherwise the branch turned within the step (``t_lam`` changed sign
+      where ``dr/du`` stayed regular: no fold; a near-vertical stretch whose
+      direction in u reversed between two points, as next to a grazing of the
+      exact solver's orbits, where the tangents' agreement is close to 1
+      either way): the tangent is reversed, and the step's sharp turn is then
+      retried shorter by the caller.
+
+    Parameters
+    ----------
+    t, t_new : ndarray, shape (n + 1,)
+        The tangent at the last point (oriented along the path) and the one
+        at the new point (oriented to agree with ``t``).
+    orient, o_new : float
+        The bordered determinant's sign at the last point and at the new one
+        (0.0 where singular).
+
+    Returns
+    -------
+    t_new : ndarray
+        The tangent at the new point, oriented along the path.
+    orient : float
+        The orientation to keep.
+    """
+    if orient == 0.0 or o_new == 0.0 or o_new == orient:
+        return t_new, (o_new if o_new != 0.0 else orient)
+    n = t.size - 1
+    if t_new @ t >= ORIENT_CONTINUOUS and np.sign(t_new[n]) == np.sign(t[n]):
+        return t_new, o_new
+    return -t_new, orient
 
 
 def correct(fun: Fun, pred: NDArray, t: NDArray, tol: float = 1e-10, max_iter: int = 12,
@@ -401,14 +443,7 @@ def pseudo_arclength(
             JG = res.jacobian
             t_new = tangent(JG[:n, :n], JG[:n, n], t)
             o_new = orientation(JG[:n, :n], JG[:n, n], t_new)
-            if t_new @ t >= ORIENT_CONTINUOUS:
-                # the tangent is continuous: the determinant's sign is the one of travel (it changes
-                # where the path crossed a branch point, as a symmetric system's branch does)
-                orient = o_new if o_new != 0.0 else orient
-            elif orient != 0.0 and o_new != 0.0 and o_new != orient:
-                # the bordered determinant's sign, constant along a regular branch, says which way is
-                # forward, however sharp the turn within the step (the tangents' agreement cannot tell)
-                t_new = -t_new
+            t_new, orient = travel(t, t_new, orient, o_new)
             if t_new @ t < min_cos and h > h_min:
                 # a sharp turn: retry shorter, down to h_min, where a genuine
                 # corner of the branch (the AFT residual is only piecewise

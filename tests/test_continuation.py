@@ -68,3 +68,47 @@ def test_the_newton_step_is_lu_factor_and_lu_solve_to_the_bit():
     # a singular Jacobian is a status of the solve, not an exception
     out = _newton.newton(lambda x, jac=True: (np.array([x[0] ** 2 + 1.0]), np.array([[0.0]])), np.zeros(1))
     assert not out.success and out.status == _newton.SINGULAR
+
+
+def _unit(*x):
+    v = np.array(x, dtype=float)
+    return v / np.linalg.norm(v)
+
+
+def test_travel_keeps_the_direction_through_a_fold_and_follows_a_branch_point():
+    t = _unit(1.0, 0.1)
+    # a fold: t_lam and det(dr/du) change sign together, the bordered determinant keeps its sign
+    out, orient = co.travel(t, _unit(1.0, -0.1), 1.0, 1.0)
+    np.testing.assert_array_equal(out, _unit(1.0, -0.1))
+    assert orient == 1.0
+    # a branch point crossed: the tangent continuous, t_lam of the same sign, det(dr/du) changed
+    out, orient = co.travel(t, _unit(1.0, 0.1001), 1.0, -1.0)
+    np.testing.assert_array_equal(out, _unit(1.0, 0.1001))
+    assert orient == -1.0
+    # a turn sharper than the step: the tangent reversed, the orientation kept
+    out, orient = co.travel(t, _unit(-0.2, 1.0), 1.0, -1.0)
+    np.testing.assert_array_equal(out, -_unit(-0.2, 1.0))
+    assert orient == 1.0
+
+
+def test_a_near_vertical_stretch_whose_u_direction_reverses_is_no_branch_point():
+    """r(u, lam) = u - sin(lam / eps): dr/du = 1 is never singular, so the branch has no fold and no branch
+    point, and lam increases along it. Between a rising and a falling stretch (lam = 0 and pi eps) the
+    tangents oriented to agree differ by less than 1 - ORIENT_CONTINUOUS, their lam components of opposite
+    sign: the step jumped a turn in u (as the exact solver's path did next to a grazing, on a generic
+    CPU, at omega_bar 0.79), and the direction of travel is the reversed tangent."""
+    eps = 1e-3
+
+    def jac(lam):
+        return np.array([[1.0]]), np.array([-np.cos(lam / eps) / eps])
+
+    Ju, Jl = jac(0.0)
+    t = co.tangent(Ju, Jl, np.array([1.0, 1.0]))
+    Ju2, Jl2 = jac(np.pi * eps)
+    t_new = co.tangent(Ju2, Jl2, t)
+    assert t_new @ t >= co.ORIENT_CONTINUOUS and np.sign(t_new[1]) != np.sign(t[1])
+    orient, o_new = co.orientation(Ju, Jl, t), co.orientation(Ju2, Jl2, t_new)
+    assert o_new == -orient
+    out, kept = co.travel(t, t_new, orient, o_new)
+    assert out[1] > 0 and kept == orient            # lam keeps increasing
+    assert co.orientation(Ju2, Jl2, out) == orient
