@@ -76,7 +76,12 @@ from . import _validate as _v
 from .smoothing import OneSidedContact, SmoothingModel
 from .system import Excitation, NonlinearElement, Output, System
 
-__all__ = ["Inertia", "Shaft", "Mesh", "Contact", "Clearance", "Drag", "Load", "Assembly", "AssembledSystem"]
+__all__ = ["Inertia", "Shaft", "Mesh", "Contact", "Clearance", "Drag", "Load", "Assembly", "AssembledSystem",
+           "RIGID_MODE_TOL"]
+
+#: an undamped mode whose squared frequency is at most this fraction of the largest is a rigid-body mode
+#: (frequency 0): a frequency below 1e-6 of the highest, where the eigenvalue solver leaves round-off
+RIGID_MODE_TOL = 1e-12
 
 
 @dataclass(frozen=True)
@@ -1151,8 +1156,16 @@ class AssembledSystem(System):
         contact, each one-sided contact on the side where it acts; :meth:`engaged_stiffness`) or none."""
         return self.engaged_stiffness()[0] if engaged else self.K.copy()
 
+    def undamped_modes(self, engaged: bool = True) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """The undamped modes of the reduced system: squared angular frequencies [1/s^2], ascending, and the
+        mode shapes (columns) of ``K phi = w^2 M phi`` (see :meth:`linear_stiffness`). A rigid-body mode's
+        eigenvalue, round-off of about 1e-16 of the largest whose sign and size depend on the CPU, is set
+        to 0 exactly: every eigenvalue within :data:`RIGID_MODE_TOL` of the largest, or negative."""
+        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
+        w2 = np.where(w2 <= RIGID_MODE_TOL * max(float(np.max(np.abs(w2))), 0.0), 0.0, w2)
+        return w2, V
+
     def natural_frequencies(self, engaged: bool = True) -> NDArray[np.float64]:
         """Undamped natural frequencies of the reduced system [Hz], ascending (see
-        :meth:`linear_stiffness`)."""
-        w2 = sla.eigh(self.linear_stiffness(engaged), self.M, eigvals_only=True)
-        return np.sqrt(np.clip(w2, 0.0, None)) / (2.0 * np.pi)
+        :meth:`linear_stiffness`); a rigid-body mode's is 0 (:meth:`undamped_modes`)."""
+        return np.sqrt(self.undamped_modes(engaged)[0]) / (2.0 * np.pi)

@@ -13,7 +13,6 @@ system file is ``data/paper/driveline.toml``.
 from __future__ import annotations
 
 import numpy as np
-import scipy.linalg as sla
 from numpy.typing import ArrayLike, NDArray
 
 from . import _validate as _v
@@ -150,8 +149,8 @@ class Driveline(AssembledSystem):
 
         Modes of zero frequency get ``nan``.
         """
-        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
-        w = np.sqrt(np.clip(w2, 0.0, None))
+        w2, V = self.undamped_modes(engaged)
+        w = np.sqrt(w2)
         num = np.einsum("ij,ik,kj->j", V, self.C, V)
         den = 2.0 * w * np.einsum("ij,ik,kj->j", V, self.M, V)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -170,9 +169,9 @@ class Driveline(AssembledSystem):
             ``c_f`` [N m s/rad], ``c_ve`` [N m s/rad], and the two mode
             frequencies ``f1``, ``f2`` [Hz] used.
         """
-        w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
+        w2, V = self.undamped_modes(engaged)
         order = np.argsort(w2)
-        elastic = [i for i in order if w2[i] > 1e-6 * w2.max()][:2]
+        elastic = [i for i in order if w2[i] > 0][:2]
         A, rhs = [], []
         p = self.params
         for i in elastic:

@@ -26,8 +26,26 @@ def test_engaged_mode_is_omega_N(drv, p):
     # the contact mode of the unloaded gear: sqrt(k_g / m_eq)-like, about 4.2 kHz
     assert 4.0e3 < f[2] < 4.4e3
     free = drv.natural_frequencies(engaged=False)
-    assert free[0] == pytest.approx(0.0, abs=1e-6)  # the floating gear
+    assert free[0] == 0.0   # the floating gear: exactly 0, not the eigenvalue solver's round-off
+    assert np.isnan(drv.modal_damping_ratios(engaged=False)[0])
     assert 40 < free[2] < 60
+
+
+def test_a_rigid_mode_is_zero_whatever_the_round_off(drv, monkeypatch):
+    """The rigid mode's eigenvalue is round-off whose sign and size depend on the CPU (5.3e-7 Hz and a
+    modal damping of 3.7e8 on a generic x86-64 build, 0 and NaN on AVX-512): within RIGID_MODE_TOL of the
+    largest it is 0; a mode just above it is not."""
+    import scipy.linalg as sla
+
+    from driveline import assembly
+
+    w2, V = sla.eigh(drv.linear_stiffness(False), drv.M)
+    top = float(np.max(w2))
+    for noise, rigid in ((1e-14, True), (-1e-14, True), (10 * assembly.RIGID_MODE_TOL, False)):
+        fake = np.array([noise * top, *w2[1:]])
+        monkeypatch.setattr(assembly.sla, "eigh", lambda *a, fake=fake, **k: (fake, V))
+        f = drv.natural_frequencies(False)
+        assert bool(f[0] == 0.0) is rigid and bool(np.isnan(drv.modal_damping_ratios(False)[0])) is rigid
 
 
 def test_reduced_frequencies_equal_the_full_model(drv, p, full_model):
