@@ -597,6 +597,30 @@ def _first_event(ex: _Exact, mode: _Mode, c: NDArray, t0: float, tau_max: float,
     return (float(hit), int(e), int(side)) if found else None
 
 
+#: the finer grid of the first sample interval after a crossing, where :func:`_negative_rate` looks for a
+#: point at which the deflection turns back towards the boundary it left
+FRESH_SUBSAMPLES = 64
+
+
+@njit(cache=True)
+def _negative_rate(h1, t0, lam, c, P, nu, sec, a, jp, level, side):
+    """A time in (0, h1) at which ``g``'s rate is negative, or 0.0 when none is found: first where the
+    rate's Taylor estimate at 0 says it turns (``-g'(0) / g''(0)``, doubled until the rate is negative),
+    then on :data:`FRESH_SUBSAMPLES` points of the interval."""
+    d1, d2 = _g_at(0.0, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+    if d2 < 0.0 and d1 > 0.0:
+        ta = -d1 / d2
+        while ta < h1:
+            if _g_at(ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)[0] < 0.0:
+                return ta
+            ta *= 2.0
+    for j in range(1, FRESH_SUBSAMPLES):
+        tj = h1 * j / FRESH_SUBSAMPLES
+        if _g_at(tj, t0, lam, c, P, nu, sec, a, jp, level, side, True)[0] < 0.0:
+            return tj
+    return 0.0
+
+
 @njit(cache=True)
 def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, jp, ax, breaks, nbreaks, pieces, fresh_e, fresh_level):
     """:func:`_first_event` compiled: (found, tau, element, side, touches (rows t, element, level, g)).
@@ -679,9 +703,17 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, jp, ax, breaks, nbrea
                 if is_fresh and k == 0:
                     # leaving the boundary just crossed and coming back within one sample:
                     # bracket from the maximum of g in between
+                    h1 = _grid_point(1, n_grid, tau_max)
                     if gd[0] > 0 and gd[1] < 0:
-                        lo = _bracketed_root(_grid_point(0, n_grid, tau_max), _grid_point(1, n_grid, tau_max),
-                                             t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                        lo = _bracketed_root(0.0, h1, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                    elif gd[0] > 0:
+                        # the rate positive at both samples and g below the boundary at the second: the
+                        # rate fell below zero and rose again in between (a maximum, then a minimum past
+                        # the boundary); a point of negative rate, from the rate's Taylor estimate or a
+                        # finer grid, brackets the maximum
+                        neg = _negative_rate(h1, t0, lam, c, P, nu, sec, a, jp, level, side)
+                        if neg > 0.0:
+                            lo = _bracketed_root(0.0, neg, t0, lam, c, P, nu, sec, a, jp, level, side, True)
                     if _g_at(lo, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0] <= 0.0:
                         continue                             # never left: a grazing start
                 glo = _g_at(lo, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0]

@@ -308,3 +308,26 @@ def test_the_compiled_march_is_the_segment_by_segment_closed_form(drv_exact, w):
     np.testing.assert_allclose(out["monodromy"], Phi_ref, rtol=0, atol=1e-10 * np.abs(Phi_ref).max())
     d_ref = (S_ref + yd_ref * (-T / omega)) * drv_exact.omega_ref
     np.testing.assert_allclose(out["domega_bar"], d_ref, rtol=0, atol=1e-10 * np.abs(d_ref).max())
+
+
+def test_a_return_to_the_boundary_within_the_first_sample_after_a_slow_crossing_is_an_event(p):
+    """The state at which the exact branch stopped at omega_bar 0.912441 (its orbit failed its verification):
+    the gear leaves contact at -b/2 at 3.7e-5 m/s and comes back 13 us later, well inside the first sample
+    of the free-flight regime (150 us), where the rate is positive at both samples and the deflection
+    already 1.5e-8 m past the boundary at the second (g(0) is -3e-20, round-off, so the search took the
+    crossing for a grazing start and missed the re-contact: a free flight of 3 ms through the flank). The
+    re-contact is found."""
+    system = dl.Driveline(p, dl.ExactBacklash)
+    y0 = np.array([0.1289780080060064, -5.007800797987914e-05, 0.1742985311252148, 11.486916268271806,
+                   -0.0005460034923160088, -17.864493603044156])
+    omega = 272.8925118516014
+    out = exact.period_map(system, y0, omega / system.omega_ref, monodromy=False)
+    near = [ev for ev in out["events"] if 0.00093 < ev.t < 0.00095]
+    assert [ev.direction for ev in near] == [1, -1]
+    assert near[1].t - near[0].t == pytest.approx(1.34e-5, rel=0.01)
+    # no deflection leaves its piece inside a segment (the state is a corrector's, not a periodic orbit, so
+    # the return to it is not checked here)
+    ex = exact._Exact(system)
+    why = exact._verify(ex, y0, omega, exact.period_map(system, y0, omega / system.omega_ref, monodromy=False,
+                                                        _ex=ex))
+    assert "event missed" not in why and why.startswith("the orbit does not return"), why
