@@ -1,29 +1,51 @@
 """Compare regenerated results with the committed reference in ``data/results/``.
 
-Tables written by the studies on fixed grids are compared column by column:
-numeric columns within ``rtol``/``atol`` (scaled by the column's magnitude),
-text columns exactly, the diagnostics of :data:`DIAGNOSTIC_COLUMNS` by
-presence only. Sweep tables (they have ``omega_bar`` and ``case``
-columns), whose points move when a continuation step changes, are compared as
-curves: every new point (omega_bar, column) must lie within ``curve_tol`` of
-the reference polyline, and every reference point within 5 ``curve_tol`` of
-the new one, distances measured after scaling both axes by the reference's
-range (the arc-length nearest distance). Each chapter's settings
-(``*_settings.json``: what its study computed with) are compared value for
-value, numbers within ``rtol``.
+The check asks whether the science is the same, not the bits: a result
+regenerated on another CPU (another vector width, another BLAS kernel) differs
+in its last digits, and in how a failing solver failed. Every column of a
+table has a kind, decided by its name (:data:`COLUMN_KINDS`, the first rule
+that matches), and each kind its own criterion (:data:`TOLERANCES`):
+
+* a *quantity* (the default) within ``rtol`` of the reference, plus ``atol``
+  times the column's largest magnitude;
+* an *error* (a difference of two results, a distance, a bracket) near a floor:
+  within a looser ``rtol``, plus a fraction of the column's largest magnitude,
+  and never closer than :data:`ERROR_FLOOR` in absolute terms (round-off of
+  1e-14 compared as zero);
+* a *residual*: both at most :data:`RESIDUAL_OK` (converged), or within a factor
+  of each other;
+* a *count* of the work done (points of a path, Newton iterations,
+  evaluations): within :data:`COUNT_BAND` of the reference, plus 2;
+* a *diagnostic* (how a failing solver failed, the index of a point on a path):
+  by presence only, a value where the reference has one.
+
+Text columns: a claim's ``status`` (its verdict) exactly; a solver's message
+(:data:`MESSAGE_COLUMNS`) by the numbers in it, as displayed; other text word
+for word, with every number in it compared as displayed (equal, or one unit
+apart in its last displayed digit: a rounding that flipped). Sweep tables
+(they have ``omega_bar`` and ``case`` columns), whose points move when a
+continuation step changes, are compared as curves: every new point
+(omega_bar, column) must lie within ``curve_tol`` of the reference polyline,
+and every reference point within 5 ``curve_tol`` of the new one, distances
+measured after scaling both axes by the reference's range. Each chapter's
+settings (``*_settings.json``) are compared value for value, numbers by the
+kind of their key.
 """
 
 from __future__ import annotations
 
+import fnmatch
 import json
 import math
+import re
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 
 __all__ = ["compare_frames", "compare_curves", "compare_cost", "compare_settings", "compare_dirs", "curve_distance",
-           "COST_FACTOR", "DIAGNOSTIC_COLUMNS"]
+           "compare_text", "column_kind", "COST_FACTOR", "DIAGNOSTIC_COLUMNS", "COLUMN_KINDS", "TOLERANCES",
+           "ERROR_FLOOR", "RESIDUAL_OK", "COUNT_BAND", "MESSAGE_COLUMNS"]
 
 #: how far a measured time may be from the committed one (either way) in a ``*_cost.csv`` table
 COST_FACTOR = 10.0
@@ -33,6 +55,115 @@ COST_FACTOR = 10.0
 #: changes with the last bits of the arithmetic (the number of BLAS threads, another CPU), so these are
 #: compared by presence only (a value, or a text, where the reference has one)
 DIAGNOSTIC_COLUMNS = frozenset({"iterations", "stop_residual", "stop_cond", "full_step_growth", "why_not"})
+
+#: the kinds of a result column by its name (fnmatch patterns; the first rule that matches decides, a
+#: column no rule matches is a quantity)
+COLUMN_KINDS: tuple[tuple[str, tuple[str, ...]], ...] = (
+    ("diagnostic", (*sorted(DIAGNOSTIC_COLUMNS), "newton_*", "index", "segment", "cond_*", "*_cond", "median_step")),
+    ("count", ("points", "*_points", "iterations_needed*", "evaluations", "renewals", "steps")),
+    ("residual", ("residual", "*residual*")),
+    ("error", ("err_*", "*_err_*", "*error*", "gap_*", "*_diff", "*_diff_*", "*distance*", "*departure*",
+               "bracket", "*bracket*", "offset_rel", "retrace_*")),
+)
+
+#: each kind's tolerances: ``rtol`` relative to the reference value, ``atol`` relative to the column's
+#: largest magnitude in the reference (a quantity's last digits move by ~1e-9 between CPUs; an error, the
+#: difference of two such results, by as much as the results, so relative to it by far more)
+TOLERANCES: dict[str, dict[str, float]] = {"quantity": {"rtol": 1e-6, "atol": 1e-9},
+                                           "error": {"rtol": 1e-3, "atol": 1e-4}}
+
+#: an error below this, in its column's unit (SI), is round-off: compared as zero
+ERROR_FLOOR = 1e-10
+
+#: a residual at most this is a converged one (the solvers' tolerances are below it)
+RESIDUAL_OK = 1e-6
+
+#: a count of work done may move by this fraction (plus 2) between CPUs
+COUNT_BAND = 0.25
+
+#: text columns that are a solver's message: which failure mode a failing Newton ended in (the line search,
+#: the iteration limit) moves with the last bits; the numbers in them are compared, as displayed
+MESSAGE_COLUMNS = frozenset({"reason", "failure_message", "newton_outcome", "message", "failure", "exact_stopped"})
+
+_NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
+
+
+def column_kind(name: str) -> str:
+    """The kind of a result column (see the module docstring): "diagnostic", "count", "residual", "error"
+    or "quantity".
+
+    Parameters
+    ----------
+    name : str
+        The column's name (or a settings key).
+
+    Returns
+    -------
+    str
+        Its kind, by the first rule of :data:`COLUMN_KINDS` that matches.
+    """
+    for kind, patterns in COLUMN_KINDS:
+        if any(fnmatch.fnmatchcase(name, pat) for pat in patterns):
+            return kind
+    return "quantity"
+
+
+def _displayed_equal(a: str, b: str) -> bool:
+    """Two numbers as displayed agree: the same text, or one unit apart in the reference's last digit."""
+    if a == b:
+        return True
+    try:
+        x, y = float(a), float(b)
+    except ValueError:
+        return False
+    mant = b.lower().split("e")[0]
+    exp = int(b.lower().split("e")[1]) if "e" in b.lower() else 0
+    decimals = len(mant.split(".")[1]) if "." in mant else 0
+    unit = 10.0 ** (exp - decimals)
+    return abs(x - y) <= 1.000001 * unit
+
+
+def compare_text(new: str, ref: str, numbers_only: bool = False) -> bool:
+    """Whether two texts say the same: word for word, each number as displayed (:func:`_displayed_equal`).
+
+    Parameters
+    ----------
+    new, ref : str
+        The regenerated text and the reference's.
+    numbers_only : bool, optional
+        Compare the numbers only (a solver's message, :data:`MESSAGE_COLUMNS`).
+
+    Returns
+    -------
+    bool
+        True when they agree.
+    """
+    na, nb = _NUMBER.findall(new), _NUMBER.findall(ref)
+    if len(na) != len(nb) or not all(_displayed_equal(x, y) for x, y in zip(na, nb)):
+        return False
+    return numbers_only or _NUMBER.sub("#", new) == _NUMBER.sub("#", ref)
+
+
+def _numbers_agree(kind: str, x: np.ndarray, y: np.ndarray, rtol: float | None, atol: float | None) -> np.ndarray:
+    """Element-wise agreement of regenerated values ``x`` with the reference ``y`` by their kind."""
+    finite = np.isfinite(y)
+    scale = np.max(np.abs(y[finite])) if finite.any() else 0.0
+    same_nan = np.isnan(x) == np.isnan(y)
+    with np.errstate(invalid="ignore", over="ignore"):   # an infinity matches only the same infinity
+        eq = same_nan & (np.isnan(y) | (x == y))
+        if kind == "count":
+            return eq | (finite & (np.abs(x - y) <= COUNT_BAND * np.abs(y) + 2))
+        if kind == "residual":
+            both_ok = (np.abs(x) <= RESIDUAL_OK) & (np.abs(y) <= RESIDUAL_OK)
+            near = (np.abs(x) <= 10 * np.abs(y)) & (np.abs(y) <= 10 * np.abs(x))
+            return eq | (finite & (both_ok | near))
+        t = TOLERANCES["error" if kind == "error" else "quantity"]
+        r = t["rtol"] if rtol is None or kind == "error" else rtol
+        a = (t["atol"] if atol is None or kind == "error" else atol) * scale
+        if kind == "error":
+            a = max(a, ERROR_FLOOR)
+        return eq | (finite & (np.abs(x - y) <= r * np.abs(y) + a))
+
 
 #: the curves of a sweep table: the statistics of the outputs (counters, flags and the
 #: identifying columns such as ``model`` or ``eps2_m`` are not curves)
@@ -129,18 +260,20 @@ def compare_curves(new: pd.DataFrame, ref: pd.DataFrame, curve_tol: float = 1e-2
 
 
 def compare_frames(
-    new: pd.DataFrame, ref: pd.DataFrame, rtol: float = 1e-9, atol: float = 1e-12
+    new: pd.DataFrame, ref: pd.DataFrame, rtol: float | None = None, atol: float | None = None
 ) -> list[str]:
-    """Differences between two result tables, as readable lines (empty: equal).
+    """Differences between two result tables, as readable lines (empty: equal), each column by its kind
+    (see the module docstring).
 
     Parameters
     ----------
     new, ref : DataFrame
         Regenerated and reference tables.
-    rtol : float
-        Relative tolerance for numeric columns.
-    atol : float
-        Absolute tolerance, relative to the column's largest magnitude in ``ref``.
+    rtol : float, optional
+        Relative tolerance for the quantities; default :data:`TOLERANCES`.
+    atol : float, optional
+        Absolute tolerance for the quantities, relative to the column's largest magnitude in ``ref``;
+        default :data:`TOLERANCES`.
 
     Returns
     -------
@@ -154,7 +287,8 @@ def compare_frames(
         return [f"{len(new)} rows vs {len(ref)} in the reference"]
     for col in ref.columns:
         a, b = new[col], ref[col]
-        if col in DIAGNOSTIC_COLUMNS:
+        kind = column_kind(str(col))
+        if kind == "diagnostic":
             present_a = a.notna() & (a.astype(str).str.len() > 0)
             present_b = b.notna() & (b.astype(str).str.len() > 0)
             bad = np.nonzero((present_a != present_b).to_numpy())[0]
@@ -165,21 +299,21 @@ def compare_frames(
             continue
         if pd.api.types.is_numeric_dtype(b) and pd.api.types.is_numeric_dtype(a):
             x, y = a.to_numpy(float), b.to_numpy(float)
-            finite = np.isfinite(y)
-            scale = np.max(np.abs(y[finite])) if finite.any() else 0.0
-            same_nan = np.isnan(x) == np.isnan(y)
-            with np.errstate(invalid="ignore"):   # an infinity matches only the same infinity
-                ok = same_nan & (np.isnan(y) | (x == y) | (finite & (np.abs(x - y) <= rtol * np.abs(y) + atol * scale)))
+            ok = _numbers_agree(kind, x, y, rtol, atol)
             if not ok.all():
                 i = int(np.argmin(ok))
                 problems.append(
-                    f"column {col!r}: {int((~ok).sum())} of {len(ok)} values differ; "
+                    f"column {col!r} ({kind}): {int((~ok).sum())} of {len(ok)} values differ; "
                     f"first at row {i}: {x[i]!r} vs reference {y[i]!r}"
                 )
         else:
             sa = a.astype(object).where(a.notna(), "").astype(str).to_numpy()
             sb = b.astype(object).where(b.notna(), "").astype(str).to_numpy()
-            bad = np.nonzero(sa != sb)[0]
+            if col == "status":
+                bad = np.nonzero(sa != sb)[0]
+            else:
+                only = col in MESSAGE_COLUMNS
+                bad = np.array([i for i in range(len(sa)) if not compare_text(sa[i], sb[i], only)], dtype=int)
             if bad.size:
                 i = int(bad[0])
                 problems.append(f"column {col!r}, row {i}: {sa[i]!r} vs reference {sb[i]!r}")
@@ -217,7 +351,8 @@ def compare_cost(new: pd.DataFrame, ref: pd.DataFrame, factor: float = COST_FACT
     return problems
 
 
-def compare_settings(new: object, ref: object, rtol: float = 1e-9, where: str = "") -> list[str]:
+def compare_settings(new: object, ref: object, rtol: float = TOLERANCES["quantity"]["rtol"],
+                     where: str = "") -> list[str]:
     """Differences between two chapters' settings (parsed JSON), as readable lines (empty: equal).
 
     Parameters
@@ -225,7 +360,8 @@ def compare_settings(new: object, ref: object, rtol: float = 1e-9, where: str = 
     new, ref : object
         Regenerated and reference settings: dicts, lists, numbers, strings, booleans, None.
     rtol : float
-        Relative tolerance for numbers (NaN equals NaN); everything else must be equal.
+        Relative tolerance for the numbers that are quantities (NaN equals NaN); the others by the kind of
+        their key (:func:`column_kind`), text as :func:`compare_text` reads it, the rest equal.
     where : str
         The path of ``new`` in the settings, for the messages.
 
@@ -249,7 +385,16 @@ def compare_settings(new: object, ref: object, rtol: float = 1e-9, where: str = 
     numbers = (int, float)
     if (isinstance(ref, numbers) and isinstance(new, numbers) and not isinstance(ref, bool)
             and not isinstance(new, bool)):
-        if (math.isnan(ref) and math.isnan(new)) or math.isclose(new, ref, rel_tol=rtol, abs_tol=0.0):
+        key = re.sub(r"\[\d+\]$", "", where.rsplit(".", 1)[-1]) if where else ""
+        kind = column_kind(key)
+        if kind == "diagnostic" or (math.isnan(ref) and math.isnan(new)) or math.isclose(
+                new, ref, rel_tol=rtol, abs_tol=0.0):
+            return []
+        if bool(_numbers_agree(kind, np.array([float(new)]), np.array([float(ref)]), rtol, 0.0)[0]):
+            return []
+    elif isinstance(ref, str) and isinstance(new, str):
+        key = where.rsplit(".", 1)[-1] if where else ""
+        if compare_text(new, ref, key in MESSAGE_COLUMNS):
             return []
     elif type(new) is type(ref) and new == ref:
         return []
@@ -290,7 +435,8 @@ def compare_dirs(new_dir: str | Path, ref_dir: str | Path, **tol: float) -> dict
     for name in sorted(new_files & ref_files):
         if name.endswith(".json"):
             diff = compare_settings(json.loads((new_dir / name).read_text()),
-                                    json.loads((ref_dir / name).read_text()), tol.get("rtol", 1e-9))
+                                    json.loads((ref_dir / name).read_text()),
+                                    tol.get("rtol", TOLERANCES["quantity"]["rtol"]))
         else:
             a, b = pd.read_csv(new_dir / name), pd.read_csv(ref_dir / name)
             if name.endswith("_cost.csv"):

@@ -15,7 +15,7 @@ def test_regression_check_detects_a_perturbed_and_a_missing_file(tmp_path):
     shutil.copytree(ref, new)
     assert compare_dirs(new, ref) == {}
     df = pd.read_csv(new / "fig04_eps1.csv")
-    df.loc[3, "eps1_m"] *= 1 + 1e-6
+    df.loc[3, "eps1_m"] *= 1 + 1e-4            # beyond the quantities' tolerance (1e-6)
     df.to_csv(new / "fig04_eps1.csv", index=False)
     (new / "fig03_curves.csv").unlink()
     diffs = compare_dirs(new, ref)
@@ -113,3 +113,37 @@ def test_diagnostics_are_compared_by_presence_only():
     extra = ref.assign(why_not=["stops", "stops at 0.2, condition 5.5e+08"])
     assert any("diagnostic column 'why_not', row 0" in d for d in compare_frames(extra, ref))
     assert any("column 'err'" in d for d in compare_frames(ref.assign(err=[0.1, 0.3]), ref))
+
+
+def test_each_kind_of_column_has_its_own_criterion():
+    from driveline.regression import column_kind
+
+    assert [column_kind(c) for c in ("delta2_max", "err_delta1_max", "max_residual", "points", "stop_cond",
+                                     "index", "orbit_distance_delta2", "bracket")] == [
+        "quantity", "error", "residual", "count", "diagnostic", "diagnostic", "error", "error"]
+    ref = pd.DataFrame({"delta2_max": [5.0e-5, 4.0e-5], "err_delta1_max": [1.55e-14, 3.3e-5],
+                        "max_residual": [5.2746e-11, 2e-3], "points": [4641, 120]})
+    # another CPU: last digits of a quantity, round-off of an error, a converged residual, a path's points
+    other = pd.DataFrame({"delta2_max": [5.0e-5 * (1 + 3e-9), 4.0e-5], "err_delta1_max": [4.6e-14, 3.3e-5 * (1 + 2e-4)],
+                          "max_residual": [5.2745e-11, 2.5e-3], "points": [4710, 124]})
+    assert compare_frames(other, ref) == []
+    for col, bad in (("delta2_max", [5.0e-5 * (1 + 1e-5), 4.0e-5]), ("err_delta1_max", [1e-8, 3.3e-5]),
+                     ("max_residual", [2e-5, 2e-3]), ("points", [4641, 200])):
+        diffs = compare_frames(ref.assign(**{col: bad}), ref)
+        assert len(diffs) == 1 and diffs[0].startswith(f"column {col!r}"), diffs
+
+
+def test_verdicts_exactly_prose_numbers_as_displayed_and_messages_by_their_numbers():
+    from driveline.regression import compare_text
+
+    ref = pd.DataFrame({"status": ["reproduced"], "ours": ["1.0773 at N = 8; 0.0459 m"],
+                        "reason": ["stopped at omega_bar = 0.865 (maximum number of Newton iterations reached)"]})
+    same = ref.assign(ours=["1.0774 at N = 8; 0.0459 m"],
+                      reason=["stopped at omega_bar = 0.865 (line search could not reduce the residual)"])
+    assert compare_frames(same, ref) == []
+    assert compare_frames(ref.assign(status=["partly reproduced"]), ref) != []
+    assert compare_frames(ref.assign(ours=["1.0775 at N = 8; 0.0459 m"]), ref) != []    # two units
+    assert compare_frames(ref.assign(ours=["1.0773 at N = 10; 0.0459 m"]), ref) != []
+    assert compare_frames(ref.assign(ours=["1.0773 at N = 8; 0.0459 mm"]), ref) != []   # a word
+    assert compare_frames(ref.assign(reason=["stopped at omega_bar = 0.87 (line search)"]), ref) != []
+    assert compare_text("9.9e-11 and 3", "1.0e-10 and 3") and not compare_text("8.7e-11", "1.0e-10")
