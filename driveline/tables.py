@@ -18,7 +18,8 @@ from typing import Any, Mapping
 import numpy as np
 import pandas as pd
 
-__all__ = ["table", "noted_table", "NotedTable", "header", "number", "UNITS", "SYMBOLS", "DASH", "CELL_PADDING"]
+__all__ = ["table", "noted_table", "NotedTable", "header", "number", "bound", "UNITS", "SYMBOLS", "DASH",
+           "CELL_PADDING"]
 
 #: what a table shows where a value does not apply (NaN, None)
 DASH = "\u2014"
@@ -69,6 +70,28 @@ def header(name: Any) -> str:
             break
     s = s.replace("_", " ").replace("\x00", sym)
     return f"{s} [{unit}]" if unit else s
+
+
+def bound(v: float, resolution: float, digits: int = 2) -> str:
+    """A small value as prose states it after "within" or "at most": the value to ``digits`` significant
+    digits, or ``resolution`` itself when the value is below it (round-off, whose digits change with the
+    CPU, is not a result; the resolution is a true bound of it).
+
+    Parameters
+    ----------
+    v : float
+        The value.
+    resolution : float
+        The smallest value stated as such.
+    digits : int, optional
+        Significant digits; default ``2``.
+
+    Returns
+    -------
+    str
+        The text.
+    """
+    return f"{resolution:g}" if abs(v) < resolution else f"{v:.{digits}g}"
 
 
 def number(v: Any, digits: int = 4) -> str:

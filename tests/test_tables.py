@@ -70,3 +70,10 @@ def test_every_cell_of_a_table_is_padded():
 
     html = table(pd.DataFrame({"scope": ["beyond the paper"], "status": ["confirmed"]})).to_html()
     assert f"padding: {CELL_PADDING}" in html
+
+
+def test_a_small_value_is_stated_by_its_bound_below_the_resolution():
+    from driveline.tables import bound
+
+    assert bound(7.9e-13, 1e-10) == "1e-10" == bound(-1.2e-13, 1e-10)
+    assert bound(3.2e-9, 1e-10) == "3.2e-09" and bound(0.0123, 1e-10, digits=3) == "0.0123"

@@ -30,6 +30,7 @@ from ..claims import claims_frame, load_claims, verdict
 from ..paper import Driveline
 from ..params import DrivelineParams
 from ..smoothing import ExactBacklash, ModelI, ModelII, ModelIII
+from ..tables import bound
 from ._base import Study, branch_gap, branch_values, crossings, impact_bands, paper_params, require, sweep_frame
 from .unsmoothed import default_sweep
 
@@ -37,6 +38,10 @@ __all__ = ["exact_reference", "smoothing_convergence", "smoothing_effect", "SETT
            "findings", "machine_cost", "METHODS", "band_table", "paper_ns_sweep", "uniqueness", "uniqueness_holds",
            "uniqueness_findings", "orbit_classes", "max_scaled_distance", "state_scale", "UNIQUENESS_GRID",
            "UNIQUENESS_HBM", "UNIQUENESS_COLUMNS"]
+
+#: the smallest agreement of two solutions the prose states as a number (relative, or scaled): below it the
+#: digits are round-off and change with the CPU (:func:`driveline.tables.bound`)
+ROUND_OFF = 1e-10
 
 #: the frequencies of every comparison: the NS grid of the paper's Fig. 8
 GRID = np.round(np.linspace(0.5, 1.5, 101), 12)
@@ -108,8 +113,8 @@ def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float
                       branch_values(sweeps["down"], GRID, ["delta2_max"])["delta2_max"], GRID)
     out = [
         verdict("exact_vs_reference",
-                f"event times within {worst_t:.1e} of the period, periodic states within {worst_y:.1e} "
-                f"(scaled) at omega_bar = " + ", ".join(f"{w:g}" for w in check_at),
+                f"event times within {bound(worst_t, ROUND_OFF)} of the period, periodic states within "
+                f"{bound(worst_y, ROUND_OFF)} (scaled) at omega_bar = " + ", ".join(f"{w:g}" for w in check_at),
                 holds=bool(worst_t <= claims["exact_vs_reference"].threshold
                            and worst_y <= claims["exact_vs_reference"].threshold
                            and (check["events_exact"] == check["events_ivp"]).all()),
@@ -122,7 +127,7 @@ def exact_reference(params: DrivelineParams | None = None, check_at: tuple[float
                 claims=claims),
         verdict("exact_double_low", bands["double_sided"][0],
                 note=f"the exact sweep up: delta2_min crosses -b/2; up and down differ by at most "
-                     f"{hyst.gap * 1e6:.2g} um in delta2_max", claims=claims),
+                     f"{bound(hyst.gap * 1e6, ROUND_OFF * 1e6)} um in delta2_max", claims=claims),
         verdict("exact_double_high", bands["double_sided"][1],
                 note="the exact sweep up: delta2_min crosses back above -b/2", claims=claims),
     ]

@@ -468,7 +468,8 @@ def hbm_without_smoothing(params: DrivelineParams | None = None,
                 holds=bool(br.folds.empty),
                 # a branch that stopped short is a bound over the stretch it covers, not a refutation
                 censored=bool(br.folds.empty and not br.success),
-                note=f"pseudo-arclength continuation of the event-driven orbit, {len(br.points)} points"
+                note="pseudo-arclength continuation of the event-driven orbit (its points, a count of work that "
+                     "moves with the CPU, are in the chapter's table)"
                      + ("" if br.success else f"; it stopped: {br.message}"),
                 claims=claims),
         verdict("hbm_folds_are_truncation",
