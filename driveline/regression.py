@@ -124,7 +124,8 @@ def _displayed_equal(a: str, b: str) -> bool:
 
 
 def compare_text(new: str, ref: str, numbers_only: bool = False) -> bool:
-    """Whether two texts say the same: word for word, each number as displayed (:func:`_displayed_equal`).
+    """Whether two texts say the same: word for word, each number as displayed (equal, or one unit apart in the
+    reference's last displayed digit).
 
     Parameters
     ----------
