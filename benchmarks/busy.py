@@ -60,10 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         for h in hogs:
             h.join()
     took = time.monotonic() - t0
+    pids = " ".join(str(h.pid) for h in hogs) or "none"
     seen = f"load average (1 min) {min(loads):.1f}-{max(loads):.1f}, median {sorted(loads)[len(loads) // 2]:.1f}" \
         if loads else "no load sample"
     print(f"busy.py: {' '.join(cmd)} exited {rc} after {took:.0f} s with {a.hogs} hogs on {os.cpu_count()} cores; "
-          f"{seen}", flush=True)
+          f"{seen}; hogs stopped (pids {pids})", flush=True)
     return rc
 
 

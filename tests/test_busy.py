@@ -19,8 +19,18 @@ def test_the_command_runs_beside_the_hogs_and_its_status_is_returned():
     assert p.returncode == 3, p.stderr
     lines = p.stdout.strip().splitlines()
     assert lines[-1].startswith("busy.py: ") and "exited 3" in lines[-1] and "with 2 hogs" in lines[-1]
-    me = psutil.Process()
-    assert not [c for c in me.children(recursive=True) if c.is_running() and c.status() != psutil.STATUS_ZOMBIE]
+    # the hogs are gone with the command (their pids are in the summary)
+    pids = [int(x) for x in lines[-1].split("(pids ")[1].rstrip(")").split()]
+    assert len(pids) == 2
+    for pid in pids:
+        alive = psutil.pid_exists(pid)
+        if alive:
+            try:
+                alive = psutil.Process(pid).status() != psutil.STATUS_ZOMBIE and \
+                    "busy.py" in " ".join(psutil.Process(pid).cmdline())
+            except psutil.NoSuchProcess:
+                alive = False
+        assert not alive, pid
 
 
 def test_no_command_is_an_error_that_says_what_to_pass():
