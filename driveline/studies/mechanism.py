@@ -941,6 +941,23 @@ def _counts(values: pd.Series) -> str:
     return ", ".join(f"{n} {k}" for k, n in values.value_counts().items()) or "none"
 
 
+def _refinement_cases(hr: pd.DataFrame) -> list[dict[str, Any]]:
+    """The solutions of a ``hill_refinement`` table, each with its rows at the orbit's own N (``own``), its
+    row at the largest N (``top``), whether Hill agrees with the monodromy there (``agrees``: the spectrum
+    holds every multiplier and the selected ones are within :data:`HILL_MATCH`) and whether the truncation
+    is separated as the cause (``holds``: they disagree at the own N, at both samplings, and agree at the
+    top)."""
+    out = []
+    for (N, w, sh), g in hr.groupby(["harmonics", "omega_bar", "sheet"], sort=True):
+        own = g[g["perturbation_harmonics"] == N]
+        top = g[g["perturbation_harmonics"] == g["perturbation_harmonics"].max()].iloc[-1]
+        agrees = bool(top["contains"]) and float(top["selected_abs_diff"]) <= HILL_MATCH
+        out.append({"harmonics": int(N), "omega_bar": float(w), "sheet": int(sh), "kind": g["sheet_kind"].iloc[0],
+                    "contact": float(g["contact_harmonic"].iloc[0]), "own": own, "top": top, "agrees": agrees,
+                    "holds": bool(len(own) and (own["selected_abs_diff"] > HILL_MATCH).all() and agrees)})
+    return out
+
+
 def why_claims(frames: dict[str, pd.DataFrame], harmonics: tuple[int, ...]) -> pd.DataFrame:
     """The chapter's verdicts (extensions, scope "beyond"), each from the table that tests it.
 
@@ -1028,19 +1045,15 @@ def why_claims(frames: dict[str, pd.DataFrame], harmonics: tuple[int, ...]) -> p
     hr = frames.get("hill_refinement")
     if hr is not None and len(hr):
         per, parts = {}, []
-        for (N, w, sh), g in hr.groupby(["harmonics", "omega_bar", "sheet"], sort=True):
-            own = g[g["perturbation_harmonics"] == N]
-            top = g[g["perturbation_harmonics"] == g["perturbation_harmonics"].max()].iloc[-1]
-            agrees = bool(top["contains"]) and float(top["selected_abs_diff"]) <= HILL_MATCH
-            holds = bool(len(own) and (own["selected_abs_diff"] > HILL_MATCH).all() and agrees)
-            label = f"N = {int(N)}, omega_bar {w:.5g}, sheet {int(sh)} ({g['sheet_kind'].iloc[0]})"
-            per[label] = holds
+        for c in _refinement_cases(hr):
+            own, top = c["own"], c["top"]
+            label = f"N = {c['harmonics']}, omega_bar {c['omega_bar']:.5g}, sheet {c['sheet']} ({c['kind']})"
+            per[label] = c["holds"]
             parts.append(f"{label}: selected {float(own['selected_abs_diff'].min()):.2g} and spectrum "
                          f"{float(own['spectrum_distance'].min()):.2g} at its own N (samples x1, "
                          f"x{HILL_REFINE_SAMPLES}); {float(top['selected_abs_diff']):.2g} and "
                          f"{float(top['spectrum_distance']):.2g} with the perturbation at N = "
-                         f"{int(top['perturbation_harmonics'])} (contact harmonic "
-                         f"{float(g['contact_harmonic'].iloc[0]):.3g})")
+                         f"{int(top['perturbation_harmonics'])} (contact harmonic {c['contact']:.3g})")
         rows.append(verdict(
             "hill_mismatch_is_truncation", "; ".join(parts), settings=per,
             note=f"the worst disagreement among the outer and among the middle sheets of each N, the orbit kept and "
@@ -1272,20 +1285,15 @@ def findings(study: Study) -> str:
             + " Table `hill_check`.")
     hr = study.frames.get("hill_refinement")
     if hr is not None and len(hr):
-        cases = []
-        for (N, w, sh), g in hr.groupby(["harmonics", "omega_bar", "sheet"], sort=True):
-            own = g[g["perturbation_harmonics"] == N]
-            top = g[g["perturbation_harmonics"] == g["perturbation_harmonics"].max()].iloc[-1]
-            cases.append(f"N = {int(N)} at {w:.5g} (sheet {int(sh)}, {g['sheet_kind'].iloc[0]}; contact harmonic "
-                         f"{float(g['contact_harmonic'].iloc[0]):.3g}): {float(own['spectrum_distance'].max()):.2g}"
-                         f" at its own N, {float(top['spectrum_distance']):.2g} at N = "
-                         f"{int(top['perturbation_harmonics'])}, where the selected multipliers differ from the "
-                         f"monodromy's by {float(top['selected_abs_diff']):.2g}")
-        tops = [g.sort_values("perturbation_harmonics", kind="stable").iloc[-1]
-                for _, g in hr.groupby(["harmonics", "omega_bar", "sheet"])]
-        held = sum(bool(t["contains"]) for t in tops)
-        agree = sum(bool(t["contains"]) and float(t["selected_abs_diff"]) <= HILL_MATCH for t in tops)
-        n = hr.groupby(["harmonics", "omega_bar", "sheet"]).ngroups
+        found = _refinement_cases(hr)
+        cases = [f"N = {c['harmonics']} at {c['omega_bar']:.5g} (sheet {c['sheet']}, {c['kind']}; contact harmonic "
+                 f"{c['contact']:.3g}): {float(c['own']['spectrum_distance'].max()):.2g} at its own N, "
+                 f"{float(c['top']['spectrum_distance']):.2g} at N = {int(c['top']['perturbation_harmonics'])}, "
+                 f"where the selected multipliers differ from the monodromy's by "
+                 f"{float(c['top']['selected_abs_diff']):.2g}" for c in found]
+        held = sum(bool(c["top"]["contains"]) for c in found)
+        agree = sum(c["agrees"] for c in found)
+        n = len(found)
         out.append(
             "**Why Hill and the monodromy disagree.** In contact the gear pair's perturbation oscillates at the mesh "
             "mode's frequency, a harmonic of the excitation far above the orbit's N (the contact harmonic: the "
