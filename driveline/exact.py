@@ -603,10 +603,9 @@ FRESH_SUBSAMPLES = 64
 
 
 @njit(cache=True)
-def _negative_rate(h1, t0, lam, c, P, nu, sec, a, jp, level, side):
-    """A time in (0, h1) at which ``g``'s rate is negative, or 0.0 when none is found: first where the
-    rate's Taylor estimate at 0 says it turns (``-g'(0) / g''(0)``, doubled until the rate is negative),
-    then on :data:`FRESH_SUBSAMPLES` points of the interval."""
+def _taylor_turn(h1, t0, lam, c, P, nu, sec, a, jp, level, side):
+    """Where ``g``'s rate turns negative in (0, h1) by its Taylor estimate at 0 (``-g'(0) / g''(0)``,
+    doubled until the rate there is negative), or 0.0 when the estimate gives none."""
     d1, d2 = _g_at(0.0, t0, lam, c, P, nu, sec, a, jp, level, side, True)
     if d2 < 0.0 and d1 > 0.0:
         ta = -d1 / d2
@@ -614,6 +613,17 @@ def _negative_rate(h1, t0, lam, c, P, nu, sec, a, jp, level, side):
             if _g_at(ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)[0] < 0.0:
                 return ta
             ta *= 2.0
+    return 0.0
+
+
+@njit(cache=True)
+def _negative_rate(h1, t0, lam, c, P, nu, sec, a, jp, level, side):
+    """A time in (0, h1) at which ``g``'s rate is negative, or 0.0 when none is found: first where the
+    rate's Taylor estimate at 0 says it turns (``-g'(0) / g''(0)``, doubled until the rate is negative),
+    then on :data:`FRESH_SUBSAMPLES` points of the interval."""
+    ta = _taylor_turn(h1, t0, lam, c, P, nu, sec, a, jp, level, side)
+    if ta > 0.0:
+        return ta
     for j in range(1, FRESH_SUBSAMPLES):
         tj = h1 * j / FRESH_SUBSAMPLES
         if _g_at(tj, t0, lam, c, P, nu, sec, a, jp, level, side, True)[0] < 0.0:
@@ -664,17 +674,13 @@ def _event_search(tau_max, n_grid, t0, lam, c, P, nu, sec, jp, ax, breaks, nbrea
                 # rate's two sign changes there are found from its Taylor estimate, and a minimum of g
                 # that reaches the boundary is an event
                 h1 = _grid_point(1, n_grid, tau_max)
-                d1, d2 = _g_at(0.0, t0, lam, c, P, nu, sec, a, jp, level, side, True)
-                if d2 < 0.0 and d1 > 0.0 and -d1 / d2 < h1:
-                    ta = -d1 / d2
-                    while ta < h1 and _g_at(ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)[0] >= 0.0:
-                        ta *= 2.0
-                    if ta < h1:
-                        smax = _bracketed_root(0.0, ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)
-                        smin = _bracketed_root(ta, h1, t0, lam, c, P, nu, sec, a, jp, level, side, True)
-                        if _g_at(smin, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0] <= 0.0:
-                            hit = _bracketed_root(smax, smin, t0, lam, c, P, nu, sec, a, jp, level, side, False)
-                            have = True
+                ta = _taylor_turn(h1, t0, lam, c, P, nu, sec, a, jp, level, side)
+                if ta > 0.0:
+                    smax = _bracketed_root(0.0, ta, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                    smin = _bracketed_root(ta, h1, t0, lam, c, P, nu, sec, a, jp, level, side, True)
+                    if _g_at(smin, t0, lam, c, P, nu, sec, a, jp, level, side, False)[0] <= 0.0:
+                        hit = _bracketed_root(smax, smin, t0, lam, c, P, nu, sec, a, jp, level, side, False)
+                        have = True
             # minima of g between samples, before the first sample outside
             for k in range(n_grid - 1):
                 if have:
