@@ -1162,7 +1162,7 @@ class AssembledSystem(System):
         eigenvalue, round-off of about 1e-16 of the largest whose sign and size depend on the CPU, is set
         to 0 exactly: every eigenvalue within :data:`RIGID_MODE_TOL` of the largest, or negative."""
         w2, V = sla.eigh(self.linear_stiffness(engaged), self.M)
-        w2 = np.where(w2 <= RIGID_MODE_TOL * max(float(np.max(np.abs(w2))), 0.0), 0.0, w2)
+        w2 = np.where(w2 <= RIGID_MODE_TOL * float(np.max(np.abs(w2))), 0.0, w2)
         return w2, V
 
     def natural_frequencies(self, engaged: bool = True) -> NDArray[np.float64]:

@@ -36,7 +36,6 @@ from __future__ import annotations
 
 import fnmatch
 import json
-import math
 import re
 from pathlib import Path
 
@@ -383,18 +382,15 @@ def compare_settings(new: object, ref: object, rtol: float = TOLERANCES["quantit
         if len(new) != len(ref):
             return [f"{at}: {len(new)} entries vs {len(ref)} in the reference"]
         return [d for i, (a, b) in enumerate(zip(new, ref)) for d in compare_settings(a, b, rtol, f"{where}[{i}]")]
+    key = re.sub(r"\[\d+\]$", "", where.rsplit(".", 1)[-1]) if where else ""   # the value's key, as a column
     numbers = (int, float)
     if (isinstance(ref, numbers) and isinstance(new, numbers) and not isinstance(ref, bool)
             and not isinstance(new, bool)):
-        key = re.sub(r"\[\d+\]$", "", where.rsplit(".", 1)[-1]) if where else ""
         kind = column_kind(key)
-        if kind == "diagnostic" or (math.isnan(ref) and math.isnan(new)) or math.isclose(
-                new, ref, rel_tol=rtol, abs_tol=0.0):
-            return []
-        if bool(_numbers_agree(kind, np.array([float(new)]), np.array([float(ref)]), rtol, 0.0)[0]):
+        if kind == "diagnostic" or bool(_numbers_agree(kind, np.array([float(new)]), np.array([float(ref)]),
+                                                       rtol, 0.0)[0]):
             return []
     elif isinstance(ref, str) and isinstance(new, str):
-        key = where.rsplit(".", 1)[-1] if where else ""
         if compare_text(new, ref, key in MESSAGE_COLUMNS):
             return []
     elif type(new) is type(ref) and new == ref:
