@@ -24,7 +24,7 @@ from . import _validate as _v
 from ._newton import MAX_HALVINGS, newton
 
 __all__ = ["ContinuationPath", "pseudo_arclength", "tangent", "orientation", "correct", "locate_change",
-           "ORIENT_CONTINUOUS", "travel",
+           "ORIENT_CONTINUOUS", "travel", "MarginStep",
            "locate_fold", "MESSAGES", "END",
            "STEP_MIN", "MAX_STEPS", "TURNED_BACK", "STOPPED"]
 
@@ -44,6 +44,57 @@ MESSAGES = {
 }
 
 Fun = Callable[..., tuple[NDArray, NDArray | None, NDArray | None]]
+
+
+class MarginStep:
+    """A step limit for :func:`pseudo_arclength` (its ``step_limit``) from margins that reach 0 where a
+    step must not cross unseen: a fraction of the predicted distance to the nearest zero.
+
+    ``measure(u, lam)`` gives, at every accepted point, an array of margins
+    (each >= 0, one per candidate, in an order that stays the same while the
+    candidates do). Each is compared with its value at the previous point: a
+    margin that shrank at that rate reaches 0 after ``margin / rate`` of
+    arclength, and the next step is at most ``fraction`` of the smallest such
+    distance. Each candidate is followed on its own, so a margin far from 0
+    but closing fast limits the step before it becomes the smallest. Where
+    the number of candidates changed over the step (one born or gone), only
+    the smallest margin is followed. Within ``floor`` of a zero the step is
+    ``3 floor``, so that the path steps across it instead of approaching it
+    forever.
+
+    Parameters
+    ----------
+    measure : callable
+        ``measure(u, lam) -> array`` of margins (non-finite entries are ignored).
+    fraction : float
+        The share of the predicted distance a step may take.
+    floor : float
+        The distance (in arclength) within which a zero counts as reached.
+    """
+
+    def __init__(self, measure: Callable[[NDArray, float], NDArray], fraction: float = 0.9,
+                 floor: float = 1e-7) -> None:
+        self.measure, self.fraction, self.floor = measure, fraction, floor
+        self.prev: tuple[NDArray, NDArray] | None = None
+
+    def __call__(self, u: NDArray, lam: float) -> float:
+        full = m = np.asarray(self.measure(u, lam), dtype=float).ravel()
+        here = np.concatenate([u, [lam]])
+        limit = math.inf
+        if self.prev is not None:
+            ds = float(np.linalg.norm(here - self.prev[0]))
+            mp = self.prev[1]
+            if mp.size != m.size:                 # candidates born or gone: follow the smallest only
+                m, mp = (np.array([np.min(x[np.isfinite(x)])]) if np.isfinite(x).any() else np.array([np.inf])
+                         for x in (m, mp))
+            both = np.isfinite(m) & np.isfinite(mp)
+            rate = np.where(both, mp - np.where(both, m, 0.0), 0.0) / ds if ds > 0 else np.zeros(m.size)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dist = np.where((rate > 0) & both, m / rate, math.inf)
+            d = float(np.min(dist)) if dist.size else math.inf
+            limit = self.fraction * d if d > self.floor else 3.0 * self.floor
+        self.prev = (here, full)
+        return limit
 
 
 @dataclass

@@ -112,3 +112,19 @@ def test_a_near_vertical_stretch_whose_u_direction_reverses_is_no_branch_point()
     out, kept = co.travel(t, t_new, orient, o_new)
     assert out[1] > 0 and kept == orient            # lam keeps increasing
     assert co.orientation(Ju2, Jl2, out) == orient
+
+
+def test_the_margin_step_follows_each_margin_and_the_smallest_when_their_number_changes():
+    """Two margins along lam (u is empty): one small and still, one ten times larger closing fast. The
+    limit is the fast one's predicted distance (a rule that followed only the smallest margin would see
+    it still and allow any step); where a margin is added, only the smallest is followed."""
+    margins = {0.0: [0.01, 0.1], 0.01: [0.01, 0.09]}
+    limit = co.MarginStep(lambda u, lam: np.array(margins[round(lam, 6)]), fraction=0.9, floor=1e-7)
+    u = np.zeros(0)
+    assert limit(u, 0.0) == np.inf
+    # the second margin shrank 0.01 over 0.01 of arclength: it reaches 0 after 0.09 more
+    assert limit(u, 0.01) == pytest.approx(0.9 * 0.09)
+    margins[0.02] = [0.008, 0.05, 0.2]          # a third candidate born: the smallest, 0.01 -> 0.008
+    assert limit(u, 0.02) == pytest.approx(0.9 * 0.008 / (0.002 / 0.01))
+    margins[0.03] = [1e-8, 0.05, 0.2]           # within the floor of a zero: step across it
+    assert limit(u, 0.03) == pytest.approx(3e-7)

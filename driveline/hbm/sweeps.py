@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 from .. import _stability, response
 from .. import _validate as _v
 from .._newton import MAX_HALVINGS
-from ..continuation import MAX_STEPS, STEP_MIN, TURNED_BACK, locate_fold, pseudo_arclength, tangent
+from ..continuation import MAX_STEPS, STEP_MIN, TURNED_BACK, MarginStep, locate_fold, pseudo_arclength, tangent
 from ..response import Failure, SweepStatus
 from ..system import MechanicalSystem
 from .discretisation import AFT, HarmonicBalance, check_harmonics, default_n_time
@@ -374,20 +374,16 @@ def _sweep_once(hb: HarmonicBalance, cfg: SweepSettings, progress, guess=None) -
     return out
 
 
-class GrazingStep:
+class GrazingStep(MarginStep):
     """The step limit of a continuation of the exact projection: a fraction of the distance to the next
-    grazing along the path.
+    grazing along the path (:class:`driveline.continuation.MarginStep` of two margins).
 
     The residual of a piecewise-linear law is smooth between grazings (a
     crossing pair born or dying) and only Hölder-continuous in its Jacobian at
     them, so Newton's corrector converges only within about the distance to
-    the grazing. At every accepted point the distances of the extrema of each
+    the grazing. The margins are the distances of the extrema of each
     element's deflection to the breakpoints (``min_depth``, ``near_miss`` of
-    the projection, relative to the deflection's amplitude) are compared with
-    those at the previous point; a measure that shrinks at that rate reaches 0
-    after ``measure / rate`` of arclength, and the next step is at most
-    ``fraction`` of it. Within ``floor`` of a grazing the step is ``3 floor``,
-    so the path steps across it instead of approaching it forever.
+    the projection, relative to the deflection's amplitude).
 
     Parameters
     ----------
@@ -400,24 +396,12 @@ class GrazingStep:
     """
 
     def __init__(self, hb: HarmonicBalance, fraction: float = 0.9, floor: float = 1e-7) -> None:
-        self.hb, self.fraction, self.floor = hb, fraction, floor
-        self.prev: tuple[NDArray, NDArray] | None = None
+        self.hb = hb
+        super().__init__(self._margins, fraction, floor)
 
-    def __call__(self, u: NDArray, lam: float) -> float:
+    def _margins(self, u: NDArray, lam: float) -> NDArray:
         g = self.hb.grazing(u * self.hb.scale)
-        m = np.array([g["min_depth"], g["near_miss"]])
-        here = np.concatenate([u, [lam]])
-        limit = math.inf
-        if self.prev is not None:
-            ds = float(np.linalg.norm(here - self.prev[0]))
-            both = np.isfinite(m) & np.isfinite(self.prev[1])
-            rate = np.where(both, self.prev[1] - np.where(both, m, 0.0), 0.0) / ds if ds > 0 else np.zeros(2)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                dist = np.where((rate > 0) & both, m / rate, math.inf)
-            d = float(np.min(dist))
-            limit = self.fraction * d if d > self.floor else 3.0 * self.floor
-        self.prev = (here, m)
-        return limit
+        return np.array([g["min_depth"], g["near_miss"]])
 
 
 def _arclength(hb: HarmonicBalance, first: HBMResult, cfg: SweepSettings, settings: dict[str, Any],
