@@ -53,6 +53,7 @@ from numpy.typing import NDArray
 
 from . import _stability, linear, response
 from . import _validate as _v
+from .continuation import MarginStep
 from .response import Status
 from .system import MechanicalSystem
 
@@ -381,6 +382,12 @@ class _Event:
 
 _EPS = 4 * np.finfo(float).eps
 
+#: the screen of :func:`_rate_zeros` for two zeros of the rate between two samples: the smaller rate at
+#: the samples below this many times the sample spacing times the larger second derivative (the rate
+#: can change by about one such product over a sample; twice it, for the curvature of the second
+#: derivative between samples)
+PAIR_SCREEN = 2.0
+
 
 @njit(cache=True)
 def _deflection_at(tau, t0, lam, c, P, nu, sec, a, jp):
@@ -417,7 +424,16 @@ def _deflection_at(tau, t0, lam, c, P, nu, sec, a, jp):
 
 @njit(cache=True)
 def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a, jp):
-    """w and dw/dt of one element at t0 + tau on the grid tau = linspace(0, tau_max, m).
+    """w and dw/dt of one element at t0 + tau on the grid tau = linspace(0, tau_max, m)
+    (:func:`_deflection_grid2` with the second derivative too)."""
+    w, wd, _ = _deflection_grid2(tau_max, m, t0, lam, c, P, nu, sec, a, jp, False)
+    return w, wd
+
+
+@njit(cache=True)
+def _deflection_grid2(tau_max, m, t0, lam, c, P, nu, sec, a, jp, second):
+    """w, dw/dt and (with ``second``, else an empty array) d2w/dt2 of one element at t0 + tau on the
+    grid tau = linspace(0, tau_max, m).
 
     The exponentials advance by one multiplication per sample (the grid is
     uniform); the drift of that recurrence, a few ulps per thousand samples,
@@ -430,21 +446,25 @@ def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a, jp):
     rl = np.empty(nl, dtype=np.complex128)
     cq = np.empty(nl, dtype=np.complex128)
     cqd = np.empty(nl, dtype=np.complex128)
+    cqdd = np.empty(nl, dtype=np.complex128)
     for j in range(nl):
         el[j] = 1.0
         rl[j] = cmath.exp(lam[j] * h)
         cq[j] = a[j] * c[j]
         cqd[j] = a[j] * lam[j] * c[j]
+        cqdd[j] = cqd[j] * lam[j]
     en = np.empty(nn, dtype=np.complex128)
     rn = np.empty(nn, dtype=np.complex128)
     pq = np.zeros(nn, dtype=np.complex128)
     pqd = np.zeros(nn, dtype=np.complex128)
+    pqdd = np.zeros(nn, dtype=np.complex128)
     for v in range(nn):
         en[v] = cmath.exp(1j * nu[v] * t0)
         rn[v] = cmath.exp(1j * nu[v] * h)
         for j in range(nl):
             pq[v] += a[j] * P[j, v]
         pqd[v] = pq[v] * 1j * nu[v]
+        pqdd[v] = pqd[v] * 1j * nu[v]
     s0 = 0.0
     for j in range(nl):
         s0 += (a[j] * sec[j]).real
@@ -460,24 +480,32 @@ def _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a, jp):
             s2 += 0.5 * (a[j] * sec[p]).real
     w = np.empty(m)
     wd = np.empty(m)
+    wdd = np.empty(m if second else 0)
     for i in range(m):
         q = 0.0
         qd = s0
+        qdd = 2.0 * s2
         for j in range(nl):
             q += (cq[j] * el[j]).real
             qd += (cqd[j] * el[j]).real
+            if second:
+                qdd += (cqdd[j] * el[j]).real
             el[j] *= rl[j]
         for v in range(nn):
             q += (pq[v] * en[v]).real
             qd += (pqd[v] * en[v]).real
+            if second:
+                qdd += (pqdd[v] * en[v]).real
             en[v] *= rn[v]
         w[i] = q + s0 * (i * h)
         wd[i] = qd
+        if second:
+            wdd[i] = qdd
         if rigid:
             tau = i * h
             w[i] += s1 * tau + s2 * tau * tau
             wd[i] += s1 + 2.0 * s2 * tau
-    return w, wd
+    return w, wd, wdd
 
 
 @njit(cache=True)
@@ -543,22 +571,82 @@ def _sign(x):
 
 
 @njit(cache=True)
+def _rate_extremum(lo, hi, t0, lam, c, P, nu, sec, a, jp):
+    """The zero of the second derivative of ``w = a . q`` in [lo, hi], where it changes sign (the rate's
+    extremum there), by bisection to the resolution of double precision."""
+    flo = _deflection_at(lo, t0, lam, c, P, nu, sec, a, jp)[2]
+    for _ in range(200):
+        x = 0.5 * (lo + hi)
+        if not lo < x < hi:
+            break
+        f = _deflection_at(x, t0, lam, c, P, nu, sec, a, jp)[2]
+        if f == 0.0:
+            return x
+        if (f > 0.0) == (flo > 0.0):
+            lo, flo = x, f
+        else:
+            hi = x
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=True)
 def _rate_zeros(tau_max, m, t0, lam, c, P, nu, sec, a, jp):
     """The values of ``w = a . q`` at both ends of a segment and at every zero of its rate inside it (the
-    candidates for its extremes): the grid of ``m`` samples, a sign change of the rate between two samples
-    refined to the resolution of double precision."""
-    x, xd = _deflection_grid(tau_max, m, t0, lam, c, P, nu, sec, a, jp)
+    candidates for its extremes; :func:`_extreme_candidates` without the near-cusps)."""
+    return _extreme_candidates(tau_max, m, t0, lam, c, P, nu, sec, a, jp, 0.0)[0]
+
+
+@njit(cache=True)
+def _extreme_candidates(tau_max, m, t0, lam, c, P, nu, sec, a, jp, reach_scale):
+    """The values of ``w = a . q`` at both ends of a segment and at every zero of its rate inside it (the
+    candidates for its extremes), and with ``reach_scale > 0`` the near-cusps, each with its reach.
+
+    The grid of ``m`` samples: a sign change of the rate between two samples is refined to the
+    resolution of double precision. Two zeros of the rate between the same two samples (a maximum and
+    a minimum closer than a sample, as after a crossing left at a rate near zero,
+    :data:`FRESH_SUBSAMPLES`) leave the rate's sign the same at both: they are found where the second
+    derivative changes sign between the samples and the rate is small against what it can change over
+    one (below :data:`PAIR_SCREEN` times the sample spacing times the larger second derivative), from
+    the rate at its extremum there. Where that rate has not changed sign, the extremum of the rate is a
+    near-cusp: the point where such a pair is about to be born. Its value is a candidate with a reach
+    of ``|rate| reach_scale`` (0 for the ends and the zeros), so that ``distance + reach`` falls
+    continuously to the distance of the pair born there.
+
+    Returns
+    -------
+    values, reach : ndarray
+    """
+    x, xd, xdd = _deflection_grid2(tau_max, m, t0, lam, c, P, nu, sec, a, jp, True)
     out = np.empty(m + 1)
+    reach = np.zeros(m + 1)
     out[0] = x[0]
     out[1] = x[m - 1]
     k = 2
+    h = tau_max / (m - 1)
     for j in range(m - 1):
+        lo, hi = _grid_point(j, m, tau_max), _grid_point(j + 1, m, tau_max)
+        if k + 2 > out.size:
+            grown, grown_r = np.empty(2 * out.size + 2), np.zeros(2 * out.size + 2)
+            grown[:k], grown_r[:k] = out[:k], reach[:k]
+            out, reach = grown, grown_r
         if _sign(xd[j]) != _sign(xd[j + 1]):
-            s_ = _bracketed_root(_grid_point(j, m, tau_max), _grid_point(j + 1, m, tau_max),
-                                 t0, lam, c, P, nu, sec, a, jp, 0.0, -1.0, True)
+            s_ = _bracketed_root(lo, hi, t0, lam, c, P, nu, sec, a, jp, 0.0, -1.0, True)
             out[k] = _deflection_at(s_, t0, lam, c, P, nu, sec, a, jp)[0]
             k += 1
-    return out[:k]
+        elif (_sign(xdd[j]) != _sign(xdd[j + 1]) and xd[j] != 0.0
+              and min(abs(xd[j]), abs(xd[j + 1])) < PAIR_SCREEN * h * max(abs(xdd[j]), abs(xdd[j + 1]))):
+            sx = _rate_extremum(lo, hi, t0, lam, c, P, nu, sec, a, jp)
+            wx, rx, _ = _deflection_at(sx, t0, lam, c, P, nu, sec, a, jp)
+            if _sign(rx) != _sign(xd[j]):
+                for b0, b1 in ((lo, sx), (sx, hi)):
+                    s_ = _bracketed_root(b0, b1, t0, lam, c, P, nu, sec, a, jp, 0.0, -1.0, True)
+                    out[k] = _deflection_at(s_, t0, lam, c, P, nu, sec, a, jp)[0]
+                    k += 1
+            elif reach_scale > 0.0:
+                out[k] = wx
+                reach[k] = abs(rx) * reach_scale
+                k += 1
+    return out[:k], reach[:k]
 
 
 @njit(cache=True)
@@ -1045,20 +1133,32 @@ def _segment_values(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, fir
     """The candidates for the extremes of ``w = rows[mode] . q`` over the segments (t0, t1, mode) with
     coefficients ``segc``: :func:`_rate_zeros` of each segment, from its ``first`` value on (0: the
     ends and the rate's zeros; 2: the zeros only), one array."""
+    return _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first, False)[0]
+
+
+@njit(cache=True)
+def _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first, cusps):
+    """:func:`_extreme_candidates` of each segment (with ``cusps``, the near-cusps too, their reach on
+    the time scale 1 / |fastest eigenvalue| of the segment's mode), from its ``first`` value on, in the
+    segments' order: values and reach, one array each."""
     out = np.empty(16)
+    rch = np.empty(16)
     k = 0
     for s_ in range(seg.shape[0]):
         t0, tau, mid = seg[s_, 0], seg[s_, 1] - seg[s_, 0], int(seg[s_, 2])
         m = _samples(tau, fastest_s[mid])
-        vals = _rate_zeros(tau, m, t0, lam_s[mid], segc[s_], P_s[mid], nu, sec_s[mid], rows[mid], jp_s[mid])
+        scale = 1.0 / fastest_s[mid] if cusps else 0.0
+        vals, r = _extreme_candidates(tau, m, t0, lam_s[mid], segc[s_], P_s[mid], nu, sec_s[mid], rows[mid],
+                                      jp_s[mid], scale)
         for j in range(first, vals.size):
             if k == out.size:
-                grown = np.empty(2 * k)
-                grown[:k] = out
-                out = grown
+                grown, grown_r = np.empty(2 * k), np.empty(2 * k)
+                grown[:k], grown_r[:k] = out, rch
+                out, rch = grown, grown_r
             out[k] = vals[j]
+            rch[k] = r[j]
             k += 1
-    return out[:k]
+    return out[:k], rch[:k]
 
 
 def _segment_arrays(ex: _Exact, segments: list) -> tuple[NDArray, NDArray]:
@@ -1076,18 +1176,30 @@ def _values(ex: _Exact, segments: list, omega: float, combination: NDArray, firs
     return _segment_values(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first)
 
 
-def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
-    """How far the orbit is from a grazing: the smallest distance of an extremum of an element's
-    deflection to a breakpoint of its law, relative to the law's largest breakpoint (0 at a grazing:
-    a contact born or vanishing inside the period)."""
-    best = math.inf
+def contact_margins(ex: _Exact, segments: list, omega: float) -> NDArray[np.float64]:
+    """How far the orbit is from each grazing it could reach: for every extremum of every element's
+    deflection (and every near-cusp, where a pair of extrema is about to be born, with its reach), the
+    distance to the nearest breakpoint of the element's law plus the reach, relative to the law's
+    largest breakpoint. One entry per candidate, elements and segments in order (0 at a grazing: a
+    contact born or vanishing inside the period); the step limit of :func:`branch` follows each."""
+    parts = []
+    seg, segc = _segment_arrays(ex, segments)
+    lam_s, V_s, _, P_s, nu, sec_s, _, _, _, fastest_s, _, _, jp_s = ex.stacked(omega)
     for e, b in enumerate(ex.breaks):
         if not b.size:
             continue
-        w = _values(ex, segments, omega, ex.D[e], 2)
+        rows = np.ascontiguousarray(np.einsum("i,mij->mj", np.asarray(ex.D[e], dtype=float), V_s[:, :ex.n]))
+        w, reach = _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, 2, True)
         if w.size:
-            best = min(best, float(np.min(np.abs(b[:, None] - w[None, :]))) / ex.v_ref[e])
-    return best
+            parts.append((np.min(np.abs(b[:, None] - w[None, :]), axis=0) + reach) / ex.v_ref[e])
+    return np.concatenate(parts) if parts else np.empty(0)
+
+
+def contact_margin(ex: _Exact, segments: list, omega: float) -> float:
+    """How far the orbit is from a grazing: the smallest of :func:`contact_margins` (inf when there is
+    none)."""
+    m = contact_margins(ex, segments, omega)
+    return float(np.min(m)) if m.size else math.inf
 
 
 @dataclass
@@ -1606,31 +1718,26 @@ class ExactBranch:
         return out
 
 
-class _GrazingStep:
+#: the width in omega_bar to which :func:`branch` brackets each grazing (by bisection on the event count)
+GRAZING_TOL = 1e-9
+
+
+class _GrazingStep(MarginStep):
     """The step limit of the exact branch's continuation: a fraction of the distance to the next grazing,
-    estimated from the rate at which :func:`contact_margin` shrinks (the period map is smooth between
-    grazings, its derivative only Hölder-continuous at them; see
-    :class:`driveline.hbm.sweeps.GrazingStep` for the same rule on the harmonic balance)."""
+    estimated from the rate at which each of :func:`contact_margins` shrinks
+    (:class:`driveline.continuation.MarginStep`; the period map is smooth between grazings, its
+    derivative only Hölder-continuous at them; :class:`driveline.hbm.sweeps.GrazingStep` is the same
+    rule on the harmonic balance). The period map of every point the continuation accepted is kept."""
 
     def __init__(self, prob: ShootingProblem, fraction: float = 0.9, floor: float = 1e-7) -> None:
-        self.prob, self.fraction, self.floor = prob, fraction, floor
-        self.prev: tuple[NDArray, float] | None = None
-        self.accepted: list[dict] = []    # the period map of every point the continuation accepted
+        self.prob = prob
+        self.accepted: list[dict] = []
+        super().__init__(self._margins, fraction, floor)
 
-    def __call__(self, u: NDArray, lam: float) -> float:
+    def _margins(self, u: NDArray, lam: float) -> NDArray:
         o = self.prob.map(u, lam, True)          # the corrector's last map (kept), with its monodromy
         self.accepted.append(o)
-        m = contact_margin(self.prob.ex, o["segments"], lam * self.prob.system.omega_ref)
-        here = np.concatenate([u, [lam]])
-        limit = math.inf
-        if self.prev is not None:
-            ds = float(np.linalg.norm(here - self.prev[0]))
-            rate = (self.prev[1] - m) / ds if ds > 0 else 0.0
-            if rate > 0 and math.isfinite(m):
-                d = m / rate
-                limit = self.fraction * d if d > self.floor else 3.0 * self.floor
-        self.prev = (here, m)
-        return limit
+        return contact_margins(self.prob.ex, o["segments"], lam * self.prob.system.omega_ref)
 
 
 def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5), direction: str = "up",
@@ -1720,6 +1827,9 @@ def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5)
     def unstable(v: NDArray, _=None) -> int:
         return _stability.unstable_count(np.linalg.eigvals(prob.map(v[:-1], v[-1])["monodromy"]))
 
+    def events(v: NDArray, _=None) -> int:
+        return len(prob.map(v[:-1], v[-1], False)["events"])
+
     folds, changes, grazes = [], [], []
     T = path.tangents
     for i in range(len(U) - 1):
@@ -1739,10 +1849,26 @@ def branch(system: MechanicalSystem, omega_bar: tuple[float, float] = (0.5, 1.5)
                             "multiplier_abs": float(abs(mu)), "multiplier_arg_rad": float(np.angle(mu)),
                             "kind": kind, "bracket": bracket})
         if len(pts[i].events) != len(pts[i + 1].events):
-            # the step limit brings the points next to every grazing: the two around it bracket it
-            grazes.append({"omega_bar": float(0.5 * (a[-1] + b[-1])), "index": i,
-                           "events_before": len(pts[i].events), "events_after": len(pts[i + 1].events),
-                           "bracket": abs(float(b[-1] - a[-1]))})
+            # the step limit keeps a step from crossing a grazing unseen (it follows every extremum and
+            # near-cusp, :func:`contact_margins`); the two points around one bracket it, and the bracket
+            # is bisected on the event count to GRAZING_TOL in omega_bar, so that where the grazing is
+            # does not depend on where the path's steps fell; where the count at the change's far side is
+            # not yet the count at ``b``, the step crossed more than one grazing, and the rest of the bracket
+            # is searched again from there, so that each grazing is its own row
+            start, n_start, n_end = a, len(pts[i].events), len(pts[i + 1].events)
+            for _ in range(abs(n_end - n_start) + 1):
+                lo, hi = start, b
+                if abs(b[-1] - start[-1]) > GRAZING_TOL:
+                    lo, hi, _, _, _ = locate_change(prob, start, T[i], b, events,
+                                                    tol=GRAZING_TOL / abs(b[-1] - start[-1]))
+                at_b = bool(np.array_equal(hi, b))
+                n_hi = n_end if at_b else events(hi)
+                grazes.append({"omega_bar": float(0.5 * (lo[-1] + hi[-1])), "index": i,
+                               "events_before": n_start, "events_after": n_hi,
+                               "bracket": abs(float(hi[-1] - lo[-1]))})
+                if n_hi == n_end or at_b:
+                    break
+                start, n_start = hi, n_hi
     status = {0: SweepStatus.COMPLETE, 1: SweepStatus.STEP_MIN, 2: SweepStatus.MAX_STEPS,
               3: SweepStatus.TURNED_BACK, -1: SweepStatus.STOPPED}[path_status]
     settings["period_maps"] = prob.maps

@@ -162,6 +162,35 @@ def test_rate_zeros_are_the_extremes_of_each_segment(drv_exact):
         assert cand[0] == pytest.approx(w[0], rel=1e-12, abs=1e-15) and cand[1] == pytest.approx(w[-1], rel=1e-9)
 
 
+def test_a_maximum_and_minimum_between_two_samples_are_candidates(drv_exact):
+    """At omega_bar = 0.9119 one segment's deflection, after a crossing left at a rate near zero, turns
+    twice between two of its samples (the rate has the same sign at both): that maximum and minimum are
+    candidates too, so the margin to the contact they are about to make is seen before it is made (a
+    search on the rate's sign changes alone gave a margin of 2.6e-4 here until the contact was born)."""
+    r = exact.steady_state(drv_exact, 0.9119)
+    assert r.success, r.message
+    n = drv_exact.ndof
+    comb = np.asarray(drv_exact.elements[0].direction, dtype=float)
+    inside = 0
+    for t0, t1, pieces, c in r._segments:
+        mode = r._ex.mode(pieces)
+        mode.at_frequency(r.omega)
+        a = np.ascontiguousarray(comb @ mode.V[:n])
+        m = exact._grid_size(mode, t1 - t0)
+        args = (t0, mode.lam, c, mode.P, mode.nu, mode.secular, a, mode.jp)
+        cand = exact._rate_zeros(t1 - t0, m, *args)
+        _, wd = exact._deflection_grid(t1 - t0, m, *args)
+        inside += len(cand) - 2 - int(np.sum(np.sign(wd[:-1]) != np.sign(wd[1:])))
+        tau = np.linspace(0.0, t1 - t0, 200001)
+        w = mode.deflection(c, t0, tau, 0)[0]
+        span = np.ptp(w) or 1.0
+        k = np.nonzero(np.sign(np.diff(w[:-1])) != np.sign(np.diff(w[1:])))[0] + 1   # dense local extremes
+        for v in w[k]:
+            assert np.min(np.abs(cand - v)) < 1e-6 * span, (t0, v)
+    assert inside == 2                       # one pair, found between two samples
+    assert exact.contact_margin(r._ex, r._segments, r.omega) < 1e-4
+
+
 def _first_event_arrays(ex, mode, c, t0, tau_max, fresh, touches):
     """The event search written with NumPy arrays (the solver's before it was one compiled call): the
     reference the compiled search must equal to the bit."""

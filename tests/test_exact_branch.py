@@ -72,3 +72,21 @@ def test_the_unsmoothed_driveline_branch_through_the_impact_onset(drv_exact):
     for q in pts:
         (b,) = br.at(q.omega_bar)
         np.testing.assert_allclose(b.y0, q.y0, rtol=1e-7, atol=1e-9 * np.abs(q.y0).max())
+
+
+def test_each_grazing_is_located_on_its_own_where_one_step_crosses_several(drv_exact):
+    """Over [1.17, 1.18] the branch's steps cross up to two grazings at once (the contacts end two
+    events at a time, 8 -> 6 -> 4 -> 2 -> 0). Each grazing is its own row, bracketed to GRAZING_TOL,
+    the rows chain (each starts from the count the last one ended with), and a fresh solve on either
+    side of each, 1e-7 away, finds the counts the row states (an independent start, not the path)."""
+    br = exact.branch(drv_exact, (1.17, 1.18))
+    assert br.success, br.message
+    g = br.grazing
+    assert len(g) >= 3 and (g["bracket"] <= 2 * exact.GRAZING_TOL).all()
+    assert (g["events_after"].to_numpy()[:-1] == g["events_before"].to_numpy()[1:]).all()
+    assert g.groupby("index").size().max() >= 2          # the case this test is for: one step, two rows
+    assert (np.abs(g["events_after"] - g["events_before"]) == 2).all()
+    for row in g.itertuples():
+        for dw, n in ((-1e-7, row.events_before), (1e-7, row.events_after)):
+            r = exact.steady_state(drv_exact, row.omega_bar + dw)
+            assert r.success and len(r.events) == n, (row.omega_bar, dw, len(r.events), n)
