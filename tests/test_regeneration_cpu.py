@@ -1,7 +1,9 @@
 """The regeneration check passes on results computed for another vector width: a few chapters (the model's
 eigenvalues, HBM against NS, the spectra, the time integration's accuracy) recomputed in a subprocess with
 numba, OpenBLAS and NumPy told to target a generic CPU of this machine's architecture, then compared with the
-committed results by :func:`driveline.regression.compare_dirs` (each column by its kind)."""
+committed results by :func:`driveline.regression.compare_dirs` (each column by its kind); and the exact
+branch's grazings over a stretch where they are narrow windows, recomputed there from another start for a
+generic CPU, against the committed ones."""
 
 import os
 import platform
@@ -9,6 +11,7 @@ import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from hang import HANG_S
 
@@ -55,3 +58,44 @@ def test_results_recomputed_for_a_generic_cpu_pass_the_regeneration_check(tmp_pa
             f.unlink()
     diffs = compare_dirs(out, ref)
     assert not diffs, "\n".join(f"{k}: {v}" for k, v in diffs.items())
+
+
+#: a stretch of the exact branch where its grazings are narrow windows of an extra contact (24 -> 26 -> 24
+#: events, about 2e-4 wide in omega_bar), which a path that stepped over some of them resolved differently
+#: on each CPU (65 grazings here against 63 on a generic build) until they were located by bisection
+WINDOWS = (0.905, 0.925)
+
+_BRANCH = """
+import sys
+from driveline import exact
+from driveline.paper import Driveline
+from driveline.smoothing import ExactBacklash
+from driveline.studies._base import paper_params
+br = exact.branch(Driveline(paper_params(None), ExactBacklash), (float(sys.argv[1]), float(sys.argv[2])))
+assert br.success, br.message
+br.grazing.to_csv(sys.argv[3], index=False)
+"""
+
+
+def test_the_exact_branch_finds_the_committed_grazings_on_a_generic_cpu_from_another_start(tmp_path):
+    """Over WINDOWS, started at its low end rather than at 0.5 (another path) and computed for a generic CPU,
+    the exact branch has the committed branch's grazings there: the same events before and after each, in the
+    same order, each within 1e-8 in omega_bar (they are bracketed to exact.GRAZING_TOL = 1e-9)."""
+    import pandas as pd
+
+    from driveline import exact
+
+    env = {**os.environ, **_generic_cpu(), "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    out = tmp_path / "grazing.csv"
+    p = subprocess.run([sys.executable, "-c", _BRANCH, *map(str, WINDOWS), str(out)], env=env, cwd=REPO_ROOT,
+                       capture_output=True, text=True, timeout=HANG_S)
+    assert p.returncode == 0, p.stderr[-2000:]
+    ours = pd.read_csv(out)
+    ref = pd.read_csv(REPO_ROOT / "data" / "results" / "unsmoothed_exact_events.csv")
+    ref = ref[(ref["omega_bar"] > WINDOWS[0]) & (ref["omega_bar"] < WINDOWS[1])]
+    assert len(ref) >= 6 and (ref["events_before"].max() == 26)      # the windows are in the committed table
+    assert len(ours) == len(ref), (ours, ref)
+    for col in ("events_before", "events_after"):
+        assert ours[col].tolist() == ref[col].tolist()
+    assert np.max(np.abs(ours["omega_bar"].to_numpy() - ref["omega_bar"].to_numpy())) < 1e-8
+    assert (ours["bracket"] <= 2 * exact.GRAZING_TOL).all()
