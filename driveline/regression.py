@@ -16,6 +16,12 @@ that matches), and each kind its own criterion (:data:`TOLERANCES`):
   of each other;
 * a *count* of the work done (points of a path, Newton iterations,
   evaluations): within :data:`COUNT_BAND` of the reference, plus 2;
+* a *bracket* (the width to which a bisection located a point: a fold, a
+  grazing, a change of stability): within :data:`BRACKET_FACTOR` of the
+  reference either way, or both at most :data:`ERROR_FLOOR` (a bisection that
+  stopped at its tolerance leaves a width between half of it and all of it,
+  wherever the halvings fell; one whose corrector failed leaves a far wider
+  one);
 * a *diagnostic* (how a failing solver failed, the index of a point on a path):
   by presence only, a value where the reference has one.
 
@@ -44,7 +50,7 @@ import pandas as pd
 
 __all__ = ["compare_frames", "compare_curves", "compare_cost", "compare_settings", "compare_dirs", "curve_distance",
            "compare_text", "column_kind", "COST_FACTOR", "DIAGNOSTIC_COLUMNS", "COLUMN_KINDS", "TOLERANCES",
-           "ERROR_FLOOR", "RESIDUAL_OK", "COUNT_BAND", "MESSAGE_COLUMNS"]
+           "ERROR_FLOOR", "RESIDUAL_OK", "COUNT_BAND", "BRACKET_FACTOR", "MESSAGE_COLUMNS"]
 
 #: how far a measured time may be from the committed one (either way) in a ``*_cost.csv`` table
 COST_FACTOR = 10.0
@@ -61,8 +67,9 @@ COLUMN_KINDS: tuple[tuple[str, tuple[str, ...]], ...] = (
     ("diagnostic", (*sorted(DIAGNOSTIC_COLUMNS), "newton_*", "index", "segment", "cond_*", "*_cond", "median_step")),
     ("count", ("points", "*_points", "iterations_needed*", "evaluations", "renewals", "steps")),
     ("residual", ("residual", "*residual*")),
+    ("bracket", ("bracket", "bracket_m")),
     ("error", ("err_*", "*_err_*", "*error*", "gap_*", "*_diff", "*_diff_*", "*distance*", "*departure*",
-               "bracket", "*bracket*", "offset_rel", "retrace_*")),
+               "*bracket*", "offset_rel", "retrace_*")),
 )
 
 #: each kind's tolerances: ``rtol`` relative to the reference value, ``atol`` relative to the column's
@@ -80,6 +87,9 @@ RESIDUAL_OK = 1e-6
 #: a count of work done may move by this fraction (plus 2) between CPUs
 COUNT_BAND = 0.25
 
+#: a bisection's final bracket may differ by this factor either way between CPUs
+BRACKET_FACTOR = 4.0
+
 #: text columns that are a solver's message: which failure mode a failing Newton ended in (the line search,
 #: the iteration limit) moves with the last bits; the numbers in them are compared, as displayed
 MESSAGE_COLUMNS = frozenset({"reason", "failure_message", "newton_outcome", "message", "failure", "exact_stopped"})
@@ -88,7 +98,7 @@ _NUMBER = re.compile(r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?")
 
 
 def column_kind(name: str) -> str:
-    """The kind of a result column (see the module docstring): "diagnostic", "count", "residual", "error"
+    """The kind of a result column (see the module docstring): "diagnostic", "count", "residual", "bracket", "error"
     or "quantity".
 
     Parameters
@@ -153,6 +163,10 @@ def _numbers_agree(kind: str, x: np.ndarray, y: np.ndarray, rtol: float | None, 
         eq = same_nan & (np.isnan(y) | (x == y))
         if kind == "count":
             return eq | (finite & (np.abs(x - y) <= COUNT_BAND * np.abs(y) + 2))
+        if kind == "bracket":
+            both_ok = (np.abs(x) <= ERROR_FLOOR) & (np.abs(y) <= ERROR_FLOOR)
+            near = (np.abs(x) <= BRACKET_FACTOR * np.abs(y)) & (np.abs(y) <= BRACKET_FACTOR * np.abs(x))
+            return eq | (finite & (both_ok | near))
         if kind == "residual":
             both_ok = (np.abs(x) <= RESIDUAL_OK) & (np.abs(y) <= RESIDUAL_OK)
             near = (np.abs(x) <= 10 * np.abs(y)) & (np.abs(y) <= 10 * np.abs(x))

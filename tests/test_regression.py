@@ -119,16 +119,18 @@ def test_each_kind_of_column_has_its_own_criterion():
     from driveline.regression import column_kind
 
     assert [column_kind(c) for c in ("delta2_max", "err_delta1_max", "max_residual", "points", "stop_cond",
-                                     "index", "orbit_distance_delta2", "bracket")] == [
-        "quantity", "error", "residual", "count", "diagnostic", "diagnostic", "error", "error"]
+                                     "index", "orbit_distance_delta2", "bracket", "cusp_bracket_log10")] == [
+        "quantity", "error", "residual", "count", "diagnostic", "diagnostic", "error", "bracket", "error"]
     ref = pd.DataFrame({"delta2_max": [5.0e-5, 4.0e-5], "err_delta1_max": [1.55e-14, 3.3e-5],
-                        "max_residual": [5.2746e-11, 2e-3], "points": [4641, 120]})
-    # another CPU: last digits of a quantity, round-off of an error, a converged residual, a path's points
+                        "max_residual": [5.2746e-11, 2e-3], "points": [4641, 120], "bracket": [6.94e-10, 3e-17]})
+    # another CPU: last digits of a quantity, round-off of an error, a converged residual, a path's points,
+    # a bisection to 1e-9 whose halvings fell elsewhere (the exact branch's grazing at row 17 of its table)
     other = pd.DataFrame({"delta2_max": [5.0e-5 * (1 + 3e-9), 4.0e-5], "err_delta1_max": [4.6e-14, 3.3e-5 * (1 + 2e-4)],
-                          "max_residual": [5.2745e-11, 2.5e-3], "points": [4710, 124]})
+                          "max_residual": [5.2745e-11, 2.5e-3], "points": [4710, 124], "bracket": [8.18e-10, 2e-15]})
     assert compare_frames(other, ref) == []
     for col, bad in (("delta2_max", [5.0e-5 * (1 + 1e-5), 4.0e-5]), ("err_delta1_max", [1e-8, 3.3e-5]),
-                     ("max_residual", [2e-5, 2e-3]), ("points", [4641, 200])):
+                     ("max_residual", [2e-5, 2e-3]), ("points", [4641, 200]),
+                     ("bracket", [6.94e-10, 1e-6])):   # a bisection that stopped short of its tolerance
         diffs = compare_frames(ref.assign(**{col: bad}), ref)
         assert len(diffs) == 1 and diffs[0].startswith(f"column {col!r}"), diffs
 
