@@ -3,7 +3,9 @@
 ``pytest -m "not book"`` is the fast layer: a test that starts processes
 (a pool, a cluster, a server, a kernel, a notebook, the command line in a
 subprocess) is marked ``processes`` and with it ``book`` (the slow layer); so is a long
-computation marked ``slow`` (the property test over hundreds of generated systems).
+computation marked ``slow`` (about 2 s or more alone: the property test over hundreds of
+generated systems, a sweep at every N of the paper, a continued branch), so that the fast
+layer stays under a minute on two cores.
 """
 
 import numpy as np

@@ -70,6 +70,7 @@ def _wide_code_lines(folder=BOOK) -> list[str]:
     return out
 
 
+@pytest.mark.slow
 def test_the_width_check_reports_each_offender(tmp_path):
     import nbformat
 

@@ -305,6 +305,7 @@ def test_a_run_checks_the_values_against_the_study_itself_before_any_notebook(tm
     assert len((tmp_path / "cache" / "computed.log").read_text().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_the_profile_times_each_chapter_and_counts_its_solver_calls():
     from driveline.profile import counting, profile
 

@@ -181,12 +181,13 @@ def test_a_maximum_and_minimum_between_two_samples_are_candidates(drv_exact):
         cand = exact._rate_zeros(t1 - t0, m, *args)
         _, wd = exact._deflection_grid(t1 - t0, m, *args)
         inside += len(cand) - 2 - int(np.sum(np.sign(wd[:-1]) != np.sign(wd[1:])))
-        tau = np.linspace(0.0, t1 - t0, 200001)
+        tau = np.linspace(0.0, t1 - t0, 20001)
         w = mode.deflection(c, t0, tau, 0)[0]
-        span = np.ptp(w) or 1.0
+        # a sampled extreme is within h^2 |w''| / 8 of the true one (the second difference is h^2 w'')
+        reach = 2 * np.max(np.abs(np.diff(w, 2))) / 8 + 1e-15 * np.max(np.abs(w))
         k = np.nonzero(np.sign(np.diff(w[:-1])) != np.sign(np.diff(w[1:])))[0] + 1   # dense local extremes
         for v in w[k]:
-            assert np.min(np.abs(cand - v)) < 1e-6 * span, (t0, v)
+            assert np.min(np.abs(cand - v)) < reach, (t0, v)
     assert inside == 2                       # one pair, found between two samples
     assert exact.contact_margin(r._ex, r._segments, r.omega) < 1e-4
 

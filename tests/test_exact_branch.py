@@ -59,6 +59,7 @@ def test_the_branch_of_a_hardening_stop_passes_its_folds():
         assert any(np.allclose(q.y0, b.y0, rtol=1e-8, atol=1e-10) for b in br.at(q.omega_bar))
 
 
+@pytest.mark.slow
 def test_the_unsmoothed_driveline_branch_through_the_impact_onset(drv_exact):
     """Below 0.8 the driveline's exact branch has no fold; the contacts are born at located grazings
     (the events per period change), where the point-by-point exact sweep finds the same orbits."""

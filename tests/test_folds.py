@@ -154,6 +154,7 @@ def test_max_cusps_stops_past_the_cusp():
         folds.fold_curve(fun, pt[:-1], pt[-1], 1.0, (1.0, 0.1), renew=1.5)
 
 
+@pytest.mark.slow
 def test_model_iii_cusp_of_eight_harmonics():
     """The study for N = 8: the fold pair of the branch at 0.7 of the base bisection threshold meets at one
     cusp below the (committed) threshold; each curve comes back on the other fold; the Jacobian

@@ -201,6 +201,7 @@ def test_the_compiled_block_is_numpys_gather_to_the_bit():
         np.testing.assert_array_equal(_pwfourier.block(T, nr, nq), f1 * T.ravel().take(i1) + f2 * T.ravel().take(i2))
 
 
+@pytest.mark.slow
 def test_adaptive_stability_gives_the_verdicts_of_every_point(p):
     """The adaptive Hill evaluation locates every change of stability that evaluating every point finds."""
     cases = [(dl.DuffingOscillator(gamma=1.0, F=0.3), dict(omega_bar=(0.5, 2.5), harmonics=3, step=0.02)),
@@ -456,6 +457,7 @@ def test_natural_and_down_sweeps(p):
     np.testing.assert_allclose(a.coefficients, b.coefficients, atol=1e-9 * np.abs(a.coefficients).max())
 
 
+@pytest.mark.slow
 def test_default_sweeps_complete_model_III_at_every_N_of_the_paper(p):
     """hbm.sweep with its defaults completes Model III at eps2 = 1e-5 mm for N = 6-12 at the default
     samples. (An earlier orientation rule of the continuation turned the N = 12 path back over itself

@@ -11,6 +11,7 @@ continuation's own statuses (0-3) are reached through the sweep's 0, 2, 3, 4.
 import warnings
 
 import numpy as np
+import pytest
 
 import driveline as dl
 from driveline import exact, hbm, ns
@@ -70,6 +71,7 @@ def test_hbm_result_statuses(p):
 
 
 # -- HBMSweep ---------------------------------------------------------------------
+@pytest.mark.slow
 def test_hbm_sweep_statuses(p):
     duff = dl.DuffingOscillator(gamma=1.0, F=0.3)
     check(hbm.sweep(duff, (0.5, 2.5), harmonics=1, step=0.02, stability=False), 0, hbm.SWEEP_STATUS)

@@ -190,6 +190,7 @@ def mutated(draw) -> tuple[str, dict, list[str]]:
 
 
 
+@pytest.mark.slow
 @settings(max_examples=500, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(mutated())
