@@ -1129,14 +1129,6 @@ def _period_map(system, y0, omega_bar, t0, periods, monodromy, max_events, ex) -
 
 
 @njit(cache=True)
-def _segment_values(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first):
-    """The candidates for the extremes of ``w = rows[mode] . q`` over the segments (t0, t1, mode) with
-    coefficients ``segc``: :func:`_rate_zeros` of each segment, from its ``first`` value on (0: the
-    ends and the rate's zeros; 2: the zeros only), one array."""
-    return _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first, False)[0]
-
-
-@njit(cache=True)
 def _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first, cusps):
     """:func:`_extreme_candidates` of each segment (with ``cusps``, the near-cusps too, their reach on
     the time scale 1 / |fastest eigenvalue| of the segment's mode), from its ``first`` value on, in the
@@ -1168,12 +1160,15 @@ def _segment_arrays(ex: _Exact, segments: list) -> tuple[NDArray, NDArray]:
     return seg, segc
 
 
-def _values(ex: _Exact, segments: list, omega: float, combination: NDArray, first: int) -> NDArray:
-    """:func:`_segment_values` of ``combination . x`` over a period map's segments at omega [rad/s]."""
+def _candidates(ex: _Exact, segments: list, omega: float, combination: NDArray, first: int,
+                cusps: bool = False) -> tuple[NDArray, NDArray]:
+    """:func:`_segment_candidates` of ``combination . x`` over a period map's segments at omega [rad/s]:
+    the candidates for its extremes (from each segment's ``first`` on: 0, the ends and the rate's zeros;
+    2, the zeros only) and, with ``cusps``, the near-cusps; values and reach."""
     seg, segc = _segment_arrays(ex, segments)
     lam_s, V_s, _, P_s, nu, sec_s, _, _, _, fastest_s, _, _, jp_s = ex.stacked(omega)
     rows = np.ascontiguousarray(np.einsum("i,mij->mj", np.asarray(combination, dtype=float), V_s[:, :ex.n]))
-    return _segment_values(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first)
+    return _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, first, cusps)
 
 
 def contact_margins(ex: _Exact, segments: list, omega: float) -> NDArray[np.float64]:
@@ -1183,13 +1178,10 @@ def contact_margins(ex: _Exact, segments: list, omega: float) -> NDArray[np.floa
     largest breakpoint. One entry per candidate, elements and segments in order (0 at a grazing: a
     contact born or vanishing inside the period); the step limit of :func:`branch` follows each."""
     parts = []
-    seg, segc = _segment_arrays(ex, segments)
-    lam_s, V_s, _, P_s, nu, sec_s, _, _, _, fastest_s, _, _, jp_s = ex.stacked(omega)
     for e, b in enumerate(ex.breaks):
         if not b.size:
             continue
-        rows = np.ascontiguousarray(np.einsum("i,mij->mj", np.asarray(ex.D[e], dtype=float), V_s[:, :ex.n]))
-        w, reach = _segment_candidates(seg, segc, lam_s, P_s, nu, sec_s, jp_s, rows, fastest_s, 2, True)
+        w, reach = _candidates(ex, segments, omega, ex.D[e], 2, cusps=True)
         if w.size:
             parts.append((np.min(np.abs(b[:, None] - w[None, :]), axis=0) + reach) / ex.v_ref[e])
     return np.concatenate(parts) if parts else np.empty(0)
@@ -1301,7 +1293,7 @@ class ExactResult(response.PeriodicResult):
     def extremes(self, combination: NDArray[np.float64], samples: tuple | None = None) -> tuple[float, float]:
         """(min, max) of ``combination . x(t)``, exact: the zeros of its rate in every segment,
         refined to the resolution of double precision (``samples`` is not needed)."""
-        vals = _values(self._ex, self._segments, self.omega, combination, 0)
+        vals = _candidates(self._ex, self._segments, self.omega, combination, 0)[0]
         return float(vals.min()), float(vals.max())
 
     def time_history(self, n_points: int = 4096) -> pd.DataFrame:
